@@ -1,0 +1,104 @@
+"""Q-attention TD learning as pure functions over a leading batch axis (ota_method.md sections 2 and 10).
+
+One layer scores a translation Q-map (N, S, S, S) and K discrete heads packed in one vector (N, sum(bins)):
+three 72-bin rotation axes and 2 gripper states for NBP, theta and relative-phi bins for NBV. As the
+released `QAttentionAgent.update`: the double-DQN next value is the target net's Q at the online net's
+argmax, averaged over the translation and the K heads; the 1-step target r + gamma (1 - terminal) v' is
+clamped at 0; the TD error is the Huber loss of each chosen Q against that one target, averaged over the
+1 + K columns; an L1 penalty on every Q value is added; the loss is weighted by the PER importance
+weights; the priority is sqrt(mean Huber delta), normalised by its batch maximum.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+import torch
+import torch.nn.functional as F
+
+PRIORITY_EPS = 1e-10
+"""Added under the square root of the priority (released code)."""
+
+
+def split_heads(head_q: torch.Tensor, head_bins: Sequence[int]) -> list[torch.Tensor]:
+    """Packed head Qs (N, sum(bins)) -> one (N, bins_k) tensor per head."""
+    if head_q.shape[-1] != sum(head_bins):
+        raise ValueError(f"head vector has {head_q.shape[-1]} entries, layout {tuple(head_bins)} needs {sum(head_bins)}")
+    return list(torch.split(head_q, list(head_bins), dim=-1))
+
+
+def argmax_voxel(q_map: torch.Tensor) -> torch.Tensor:
+    """Voxel index (N, 3) long of the largest Q in each (N, S, S, S) map."""
+    _, d, h, w = q_map.shape
+    flat = q_map.reshape(q_map.shape[0], -1).argmax(-1)
+    return torch.stack([flat // (h * w), (flat // w) % h, flat % w], dim=-1)
+
+
+def argmax_heads(head_q: torch.Tensor, head_bins: Sequence[int]) -> torch.Tensor:
+    """Greedy bin (N, K) long of each head."""
+    heads = split_heads(head_q, head_bins)
+    if not heads:
+        return head_q.new_zeros(head_q.shape[0], 0, dtype=torch.long)
+    return torch.stack([h.argmax(-1) for h in heads], dim=-1)
+
+
+def gather_voxel(q_map: torch.Tensor, index: torch.Tensor) -> torch.Tensor:
+    """Q (N,) of each map at voxel index (N, 3)."""
+    return q_map[torch.arange(q_map.shape[0], device=q_map.device), index[:, 0], index[:, 1], index[:, 2]]
+
+
+def gather_heads(head_q: torch.Tensor, bins: torch.Tensor, head_bins: Sequence[int]) -> torch.Tensor:
+    """Q (N, K) of each head at bins (N, K)."""
+    heads = split_heads(head_q, head_bins)
+    if not heads:
+        return head_q.new_zeros(head_q.shape[0], 0)
+    return torch.cat([h.gather(1, bins[:, k : k + 1].long()) for k, h in enumerate(heads)], dim=-1)
+
+
+def chosen_q(q_map: torch.Tensor, head_q: torch.Tensor, index: torch.Tensor, bins: torch.Tensor,
+             head_bins: Sequence[int]) -> torch.Tensor:
+    """Q (N, 1 + K) of a discrete action: translation first, then each head."""
+    return torch.cat([gather_voxel(q_map, index)[:, None], gather_heads(head_q, bins, head_bins)], dim=-1)
+
+
+def double_q_next_value(q_map_online: torch.Tensor, head_online: torch.Tensor, q_map_target: torch.Tensor,
+                        head_target: torch.Tensor, head_bins: Sequence[int]) -> torch.Tensor:
+    """Next-state value (N,): the target net's Qs at the online net's greedy action, averaged over 1 + K columns."""
+    index, bins = argmax_voxel(q_map_online), argmax_heads(head_online, head_bins)
+    return chosen_q(q_map_target, head_target, index, bins, head_bins).mean(-1)
+
+
+def bellman_target(reward: torch.Tensor, terminal: torch.Tensor, next_value: torch.Tensor,
+                   gamma: float) -> torch.Tensor:
+    """1-step target (N,): r + gamma * (1 - terminal) * v', clamped at 0 as the released code."""
+    target = reward + gamma * (1.0 - terminal.float()) * next_value
+    return target.clamp(min=0.0)
+
+
+def huber(pred: torch.Tensor, target: torch.Tensor) -> torch.Tensor:
+    """Elementwise Huber loss (smooth L1, threshold 1)."""
+    return F.smooth_l1_loss(pred, target, reduction="none")
+
+
+def td_errors(chosen: torch.Tensor, target: torch.Tensor) -> torch.Tensor:
+    """Huber loss (N, 1 + K) of each chosen Q against the one per-sample target (N,)."""
+    return huber(chosen, target[:, None].expand_as(chosen))
+
+
+def l1_q_regulariser(q_map: torch.Tensor, head_q: torch.Tensor, l1_lambda: float) -> torch.Tensor:
+    """Per-sample L1 penalty (N,): lambda * (mean |Q-map| + mean |head Q|); heads count 0 when there are none."""
+    reg = q_map.abs().flatten(1).mean(-1)
+    if head_q.shape[-1] > 0:
+        reg = reg + head_q.abs().mean(-1)
+    return l1_lambda * reg
+
+
+def qattention_loss(delta: torch.Tensor, qreg: torch.Tensor, weights: torch.Tensor) -> torch.Tensor:
+    """Scalar loss: mean over the batch of (mean TD delta + L1 penalty) * importance weight."""
+    return ((delta + qreg) * weights).mean()
+
+
+def td_priorities(delta: torch.Tensor) -> torch.Tensor:
+    """Replay priorities (N,): sqrt(mean Huber delta + eps), divided by the batch maximum."""
+    p = (delta.detach() + PRIORITY_EPS).sqrt()
+    return p / p.max()

@@ -1,0 +1,98 @@
+"""The Q-attention 3D U-Net shared by the NBV and NBP layers (paper Sec. IV-A; C2FARM's Qattention3DNet).
+
+A voxel grid (N, C, S, S, S) and a proprioceptive vector (N, P) go in; a dense Q-map over every voxel
+(N, S, S, S) and a dense head vector (N, head_dim) come out. As the released code: an Inception-style
+input block, the proprio vector encoded to `width` features and tiled over the grid, three encoder
+levels (S, S/2, S/4) joined back by upsampling with skip connections, leaky ReLU (slope 0.02), no
+normalisation; the head reads spatial soft-argmax and global max features of every level through a
+3-layer MLP. The released code uses width 64; a CPU-sized width (16) keeps tests and quick runs fast.
+"""
+
+from __future__ import annotations
+
+import torch
+from torch import nn
+
+LRELU_SLOPE = 0.02
+"""Negative slope of every leaky ReLU (C2FARM)."""
+
+
+def _conv(c_in: int, c_out: int, k: int, act: bool = True) -> nn.Sequential:
+    """A same-padded 3D convolution, optionally followed by leaky ReLU."""
+    layers: list[nn.Module] = [nn.Conv3d(c_in, c_out, k, padding=k // 2)]
+    if act:
+        layers.append(nn.LeakyReLU(LRELU_SLOPE))
+    return nn.Sequential(*layers)
+
+
+class Inception3D(nn.Module):
+    """Parallel 1x1, 3x3 and two-3x3 (5x5 field) branches, concatenated to `c_out` channels."""
+
+    def __init__(self, c_in: int, c_out: int):
+        super().__init__()
+        if c_out % 4:
+            raise ValueError(f"Inception3D needs c_out divisible by 4, got {c_out}")
+        q = c_out // 4
+        self.b1 = _conv(c_in, 2 * q, 1)
+        self.b3 = nn.Sequential(_conv(c_in, q, 1), _conv(q, q, 3))
+        self.b5 = nn.Sequential(_conv(c_in, q, 1), _conv(q, q, 3), _conv(q, q, 3))
+
+    def forward(self, x: torch.Tensor) -> torch.Tensor:
+        """(N, c_in, D, H, W) -> (N, c_out, D, H, W)."""
+        return torch.cat([self.b1(x), self.b3(x), self.b5(x)], dim=1)
+
+
+def spatial_softargmax(x: torch.Tensor) -> torch.Tensor:
+    """Expected voxel coordinate in [-1, 1] per channel under a softmax over space: (N, C, D, H, W) -> (N, 3C)."""
+    n, c, d, h, w = x.shape
+    prob = torch.softmax(x.reshape(n, c, -1), dim=-1).reshape(n, c, d, h, w)
+    coords = [torch.linspace(-1.0, 1.0, s, device=x.device, dtype=x.dtype) for s in (d, h, w)]
+    return torch.cat([(prob.sum(dims) * r).sum(-1) for dims, r in zip(((3, 4), (2, 4), (2, 3)), coords)], dim=1)
+
+
+def _pooled(x: torch.Tensor) -> torch.Tensor:
+    """Spatial soft-argmax and global max features of one level: (N, C, D, H, W) -> (N, 4C)."""
+    return torch.cat([spatial_softargmax(x), x.amax(dim=(2, 3, 4))], dim=1)
+
+
+class QAttentionNet(nn.Module):
+    """3D U-Net Q-function: voxels (N, C, S, S, S) + proprio (N, P) -> Q-map (N, S, S, S), head (N, head_dim)."""
+
+    def __init__(self, in_channels: int = 10, proprio_dim: int = 12, head_dim: int = 0, width: int = 64,
+                 voxel_size: int = 16, dense_feats: int = 128):
+        super().__init__()
+        if voxel_size % 4:
+            raise ValueError(f"voxel_size must be divisible by 4 (two downsamplings), got {voxel_size}")
+        w = width
+        self.head_dim = head_dim
+        self.inp = Inception3D(in_channels, w)
+        self.proprio = nn.Sequential(nn.Linear(proprio_dim, w), nn.LeakyReLU(LRELU_SLOPE))
+        self.down0 = Inception3D(2 * w, w)
+        self.down1 = Inception3D(w, 2 * w)
+        self.down2 = Inception3D(2 * w, 4 * w)
+        self.pool = nn.MaxPool3d(3, stride=2, padding=1)
+        self.up = nn.Upsample(scale_factor=2, mode="trilinear", align_corners=False)
+        self.up2 = Inception3D(4 * w, w)
+        self.up1 = Inception3D(3 * w, w)
+        self.final = _conv(2 * w, w, 3)
+        self.q_out = _conv(w, 1, 3, act=False)
+        if head_dim > 0:
+            feats = 4 * (w + 2 * w + 4 * w + w)
+            self.head = nn.Sequential(nn.Linear(feats, dense_feats), nn.LeakyReLU(LRELU_SLOPE),
+                                      nn.Linear(dense_feats, dense_feats), nn.LeakyReLU(LRELU_SLOPE),
+                                      nn.Linear(dense_feats, head_dim))
+
+    def forward(self, voxels: torch.Tensor, proprio: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
+        """Q-map (N, S, S, S) over voxels and head Qs (N, head_dim) for a batch of grids and proprio vectors."""
+        n, _, d, h, w = voxels.shape
+        x = self.inp(voxels)
+        p = self.proprio(proprio)[:, :, None, None, None].expand(-1, -1, d, h, w)
+        d0 = self.down0(torch.cat([x, p], dim=1))
+        d1 = self.down1(self.pool(d0))
+        d2 = self.down2(self.pool(d1))
+        u1 = self.up(self.up1(torch.cat([d1, self.up(self.up2(d2))], dim=1)))
+        f = self.final(torch.cat([d0, u1], dim=1))
+        q_map = self.q_out(f)[:, 0]
+        if self.head_dim == 0:
+            return q_map, q_map.new_zeros(n, 0)
+        return q_map, self.head(torch.cat([_pooled(t) for t in (d0, d1, d2, f)], dim=1))

@@ -1,0 +1,259 @@
+"""One Q-attention layer, shared by NBV and NBP (paper Sec. IV-A; the released `QAttentionAgent`).
+
+A `QAttentionLayer` holds an online and a target `QAttentionNet`, acts greedily over a 16^3 voxel
+Q-map plus K discrete heads, and learns by 1-step double DQN from prioritised replay (`losses`):
+Adam (lr 5e-4, weight decay 1e-6), gradient clipping by value (0.01), a soft target update every step
+(tau 0.0025), gamma 0.99, L1 Q regulariser (1.0). Rewards: the stored task reward times 0.01 plus the
+layer's auxiliary reward, unscaled, as the released code. `LayerAgent` wraps a layer in the `Agent`
+interface for the NBV and NBP agents; `aligned_inputs` is their shared preprocessing.
+"""
+
+from __future__ import annotations
+
+import copy
+import json
+import os
+from collections.abc import Mapping
+from dataclasses import asdict, dataclass
+from pathlib import Path
+
+import numpy as np
+import torch
+from safetensors.torch import load_file, save_file
+
+from ota_skill.agents import losses
+from ota_skill.agents.base import Agent
+from ota_skill.agents.discretise import normalise_quaternion
+from ota_skill.agents.network import QAttentionNet
+from ota_skill.agents.replay import ReplayElement
+from ota_skill.vision.alignment import align_points, align_pose
+from ota_skill.vision.voxels import VOXEL_CHANNELS, VOXEL_SIZE, voxelize
+
+PROPRIO_DIM = 12
+"""Proprio entries: gripper_open, 2 finger joints, gripper xyz (3), wxyz quaternion (4), normalised (theta, phi)."""
+PROPRIO_POSITION = slice(3, 6)
+"""Where the gripper position sits in the proprio vector (aligned with the point cloud)."""
+PROPRIO_QUAT = slice(6, 10)
+"""Where the gripper quaternion sits in the proprio vector (aligned with the point cloud)."""
+TASK_REWARD = ReplayElement("reward", (), np.float32)
+"""The shared task reward (success stored as 100), declared once for both layers."""
+
+
+@dataclass(frozen=True)
+class QAttentionConfig:
+    """Hyperparameters of one Q-attention layer; defaults are the released config (ota_method.md section 2)."""
+
+    name: str = "layer"
+    """Prefix of this layer's replay fields and log keys (`nbv`, `nbp`)."""
+    head_bins: tuple[int, ...] = ()
+    """Bins of each discrete head, in order (NBV: theta, phi; NBP: 72, 72, 72, 2)."""
+    head_names: tuple[str, ...] = ()
+    """One name per head, for log keys."""
+    width: int = 64
+    """Conv kernels of the U-Net (released 64; 16 for CPU tests and quick runs)."""
+    voxel_size: int = VOXEL_SIZE
+    """Voxels per grid axis."""
+    dense_feats: int = 128
+    """Hidden units of the dense head."""
+    lr: float = 5e-4
+    """Adam learning rate (0 freezes the layer: the Random baseline's NBV)."""
+    weight_decay: float = 1e-6
+    """Adam weight decay."""
+    grad_clip: float = 0.01
+    """Gradient clip, by value."""
+    tau: float = 0.0025
+    """Soft target update rate per update."""
+    gamma: float = 0.99
+    """Discount per (1-step) transition."""
+    l1_lambda: float = 1.0
+    """Weight of the L1 penalty on Q values."""
+    reward_scale: float = 0.01
+    """Factor on the stored task reward (100 on success -> 1)."""
+    explore_std: float = 1.0
+    """Std (voxels) of the rounded Gaussian noise on the translation index when acting non-deterministically."""
+
+    def __post_init__(self):
+        if len(self.head_bins) != len(self.head_names):
+            raise ValueError(f"head_bins {self.head_bins} and head_names {self.head_names} differ in length")
+        if self.width % 4 or self.width <= 0:
+            raise ValueError(f"width must be a positive multiple of 4, got {self.width}")
+
+
+class QAttentionLayer:
+    """Online + target Q-attention nets with greedy acting and a double-DQN update."""
+
+    def __init__(self, config: QAttentionConfig, device: torch.device | str = "cpu", training: bool = True):
+        self.config, self.device, self.training = config, torch.device(device), training
+        self.online = QAttentionNet(VOXEL_CHANNELS, PROPRIO_DIM, sum(config.head_bins), config.width,
+                                    config.voxel_size, config.dense_feats).to(self.device)
+        self.online.requires_grad_(training)
+        self.last_priorities: torch.Tensor | None = None
+        if training:
+            self.target = copy.deepcopy(self.online).requires_grad_(False)
+            self.optimizer = torch.optim.Adam(self.online.parameters(), lr=config.lr, weight_decay=config.weight_decay)
+
+    def replay_elements(self) -> list[ReplayElement]:
+        """This layer's replay fields (voxels stored as float16); the shared `TASK_REWARD` is declared apart."""
+        n, s = self.config.name, self.config.voxel_size
+        grid = (VOXEL_CHANNELS, s, s, s)
+        return [ReplayElement(f"{n}_voxels", grid, np.float16), ReplayElement(f"{n}_proprio", (PROPRIO_DIM,), np.float32),
+                ReplayElement(f"{n}_voxel_index", (3,), np.int64),
+                ReplayElement(f"{n}_head_bins", (len(self.config.head_bins),), np.int64),
+                ReplayElement(f"{n}_aux_reward", (), np.float32),
+                ReplayElement(f"{n}_next_voxels", grid, np.float16),
+                ReplayElement(f"{n}_next_proprio", (PROPRIO_DIM,), np.float32)]
+
+    @torch.no_grad()
+    def act(self, voxels: torch.Tensor, proprio: torch.Tensor, deterministic: bool = True,
+            generator: torch.Generator | None = None) -> tuple[torch.Tensor, torch.Tensor]:
+        """Voxel index (N, 3) and head bins (N, K) for voxels (N, 10, S, S, S) and proprio (N, 12)."""
+        q_map, head_q = self.online(voxels.to(self.device, torch.float32), proprio.to(self.device, torch.float32))
+        index, bins = losses.argmax_voxel(q_map), losses.argmax_heads(head_q, self.config.head_bins)
+        if not deterministic:
+            noise = torch.randn(index.shape, generator=generator, device=index.device) * self.config.explore_std
+            index = (index + noise.round().long()).clamp(0, self.config.voxel_size - 1)
+        return index, bins
+
+    def update(self, batch: Mapping[str, torch.Tensor]) -> dict[str, float]:
+        """One double-DQN step on a replay batch; keeps `last_priorities` (N,) for the buffer; returns log scalars."""
+        c, n = self.config, self.config.name
+
+        def get(key: str, dtype: torch.dtype = torch.float32) -> torch.Tensor:
+            return batch[key].to(self.device, dtype, non_blocking=True)
+
+        voxels, proprio = get(f"{n}_voxels"), get(f"{n}_proprio")
+        next_voxels, next_proprio = get(f"{n}_next_voxels"), get(f"{n}_next_proprio")
+        index, bins = get(f"{n}_voxel_index", torch.long), get(f"{n}_head_bins", torch.long)
+        reward = c.reward_scale * get("reward") + get(f"{n}_aux_reward")
+        terminal = get("terminal")
+        weights = get("weights") if "weights" in batch else torch.ones_like(reward)
+
+        q_map, head_q = self.online(voxels, proprio)
+        with torch.no_grad():
+            q_next_online, head_next_online = self.online(next_voxels, next_proprio)
+            q_next_target, head_next_target = self.target(next_voxels, next_proprio)
+            next_value = losses.double_q_next_value(q_next_online, head_next_online, q_next_target,
+                                                    head_next_target, c.head_bins)
+            target = losses.bellman_target(reward, terminal, next_value, c.gamma)
+        errors = losses.td_errors(losses.chosen_q(q_map, head_q, index, bins, c.head_bins), target)
+        delta = errors.mean(-1)
+        qreg = losses.l1_q_regulariser(q_map, head_q, c.l1_lambda)
+        loss = losses.qattention_loss(delta, qreg, weights)
+
+        self.optimizer.zero_grad(set_to_none=True)
+        loss.backward()
+        torch.nn.utils.clip_grad_value_(self.online.parameters(), c.grad_clip)
+        self.optimizer.step()
+        self.soft_update()
+        self.last_priorities = losses.td_priorities(delta)
+
+        names = ["total", "qreg", "bellman_translation", *(f"bellman_{h}" for h in c.head_names)]
+        values = [loss.detach(), qreg.mean(), *errors.detach().mean(0)]
+        logs = {f"losses/{n}/{k}": v for k, v in zip(names, torch.stack(values).tolist())}
+        stats = torch.stack([q_map.detach().mean(), target.mean(), reward.mean()]).tolist()
+        logs.update({f"train/{n}/q_mean": stats[0], f"train/{n}/target_mean": stats[1], f"train/{n}/reward_mean": stats[2]})
+        return logs
+
+    @torch.no_grad()
+    def soft_update(self) -> None:
+        """target <- target + tau * (online - target), parameter by parameter."""
+        for t, o in zip(self.target.parameters(), self.online.parameters()):
+            t.lerp_(o, self.config.tau)
+
+    def state_dict(self) -> dict[str, torch.Tensor]:
+        """Flat tensor dict: `online.*`, and when training `target.*` and Adam's `adam.<param>.<slot>`."""
+        state = {f"online.{k}": v for k, v in self.online.state_dict().items()}
+        if self.training:
+            state.update({f"target.{k}": v for k, v in self.target.state_dict().items()})
+            for i, slots in self.optimizer.state_dict()["state"].items():
+                state.update({f"adam.{i}.{k}": torch.as_tensor(v) for k, v in slots.items()})
+        return state
+
+    def load_state_dict(self, state: Mapping[str, torch.Tensor]) -> None:
+        """Restore a `state_dict`; a file without target or Adam entries resets them from the online net."""
+        part = {p: {k[len(p) + 1:]: v for k, v in state.items() if k.startswith(p + ".")} for p in ("online", "target")}
+        self.online.load_state_dict(part["online"])
+        if not self.training:
+            return
+        self.target.load_state_dict(part["target"] or self.online.state_dict())
+        adam: dict[int, dict[str, torch.Tensor]] = {}
+        for k, v in state.items():
+            if k.startswith("adam."):
+                _, i, slot = k.split(".", 2)
+                adam.setdefault(int(i), {})[slot] = v
+        if adam:
+            opt = self.optimizer.state_dict()
+            self.optimizer.load_state_dict({"state": adam, "param_groups": opt["param_groups"]})
+
+    def save(self, path: str | Path) -> None:
+        """Write `state_dict` as safetensors (config in the metadata), atomically."""
+        tmp = f"{path}.tmp"
+        tensors = {k: v.detach().contiguous().cpu() for k, v in self.state_dict().items()}
+        save_file(tensors, tmp, metadata={"config": json.dumps(asdict(self.config))})
+        os.replace(tmp, path)
+
+    def load(self, path: str | Path) -> None:
+        """Read a file written by `save`; tensors are copied onto this layer's device."""
+        self.load_state_dict(load_file(str(path)))
+
+
+class LayerAgent(Agent):
+    """An `Agent` around one `QAttentionLayer`; NBV and NBP add `act` and their discrete <-> world mapping."""
+
+    layer_config: QAttentionConfig
+    layer: QAttentionLayer
+    centre: tuple[float, float, float]
+    """The point the alignment rotates about (m, world): the viewpoint grid's centre."""
+    align: bool
+    """Viewpoint-centric alignment on; off, the frame is the world's (phi = 0)."""
+
+    def build(self, training: bool, device: torch.device | str = "cpu") -> None:
+        """Create the layer (online, and when training target net and optimiser) on `device`."""
+        self.layer = QAttentionLayer(self.layer_config, device, training)
+
+    def update(self, step: int, batch: Mapping[str, torch.Tensor]) -> dict[str, float]:
+        """One update of the layer; its priorities are then in `priorities`."""
+        return self.layer.update(batch)
+
+    @property
+    def priorities(self) -> torch.Tensor | None:
+        """Per-sample priorities (N,) of the latest update, normalised to max 1 (sum them over layers)."""
+        return self.layer.last_priorities
+
+    def reset(self) -> None:
+        """Q-attention layers keep no per-episode state."""
+
+    def frame(self, view: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
+        """Alignment centre (N, 3) and azimuth (N,) for current camera views (N, 2) (theta, phi), on the layer's device."""
+        view = view.to(self.layer.device, torch.float32)
+        centre = torch.tensor(self.centre, device=view.device).expand(view.shape[0], 3)
+        return centre, view[:, 1] if self.align else torch.zeros_like(view[:, 1])
+
+    def replay_row(self, voxels: torch.Tensor, proprio: torch.Tensor, index: torch.Tensor,
+                   bins: torch.Tensor) -> dict[str, torch.Tensor]:
+        """The act-time replay fields of this layer (the trainer adds rewards and the next observation)."""
+        n = self.layer_config.name
+        return {f"{n}_voxels": voxels.half(), f"{n}_proprio": proprio, f"{n}_voxel_index": index,
+                f"{n}_head_bins": bins}
+
+    def save(self, path: str | Path) -> None:
+        """Write the layer's safetensors file."""
+        self.layer.save(path)
+
+    def load(self, path: str | Path) -> None:
+        """Read the layer's safetensors file."""
+        self.layer.load(path)
+
+
+def aligned_inputs(points: torch.Tensor, rgb: torch.Tensor, valid: torch.Tensor, proprio: torch.Tensor,
+                   bounds: torch.Tensor, centre: torch.Tensor, phi: torch.Tensor,
+                   size: int = VOXEL_SIZE) -> tuple[torch.Tensor, torch.Tensor]:
+    """World points/proprio -> the aligned frame of a camera at azimuth phi (N,): voxels (N, 10, S^3), proprio (N, 12).
+
+    `bounds` (N, 6) are in the aligned frame; phi = 0 leaves the world frame unchanged (alignment off).
+    """
+    grid = voxelize(align_points(points, centre, phi), rgb, valid, bounds, size)
+    pos, quat = align_pose(proprio[:, PROPRIO_POSITION], proprio[:, PROPRIO_QUAT], centre, phi)
+    aligned = proprio.clone()
+    aligned[:, PROPRIO_POSITION], aligned[:, PROPRIO_QUAT] = pos, normalise_quaternion(quat)
+    return grid, aligned

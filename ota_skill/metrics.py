@@ -1,0 +1,235 @@
+"""The paper's evaluation metrics (Sec. VI) as pure functions over per-episode records.
+
+An `EpisodeRecord` is what the evaluator keeps of one test episode; `summarise` turns one
+seed's records into every metric, `aggregate` turns several seeds into mean and std.
+Conventions shared by all metrics, where the paper leaves room:
+
+- An episode has at most `MAX_STEPS` act steps. One step is an NBV move (observe) followed
+  by an NBP action (act); `length` counts act steps taken.
+- A failed episode (timeout or execution failure) is treated as if it had run all
+  `MAX_STEPS` steps: EL counts it as `MAX_STEPS`, and the steps it did not take count as
+  non-interactive for NI (and as no interaction for FI). The paper states this for EL only
+  (Table II); we extend it to FI/NI so the three stay comparable, which also matches the
+  paper's Random baseline (mostly execution failures, yet NI 9.49 of EL 9.72).
+- "Interaction" at a step means a task object or joint moved beyond the task's interaction
+  threshold during that act step (decided by the evaluator, stored in `interacted`).
+"""
+from dataclasses import asdict, dataclass
+import math
+
+MAX_STEPS = 10
+"""Act steps per episode (paper Sec. V: episodes are limited to 10 steps)."""
+
+ENDS: tuple[str, ...] = ("success", "timeout", "execution_failure")
+"""How an episode ends: task solved; `MAX_STEPS` used up; the executor failed a step."""
+
+EXECUTOR_STATUSES: tuple[str, ...] = ("reached", "ik_failed", "not_reached")
+"""Executor status per act step; every status but `reached` is an execution failure."""
+
+METRICS: tuple[str, ...] = ("sr", "el", "ef", "to", "fi", "ni", "assig", "assig_max", "aiig", "aiig_max")
+"""Keys of `summarise`, in the paper's order (also the leaderboard's metric columns)."""
+
+
+@dataclass(frozen=True)
+class EpisodeRecord:
+    """What the evaluator keeps of one test episode; validated on construction."""
+
+    success: bool
+    """The task's success condition held at the end of the episode."""
+    length: int
+    """Act steps taken, 1..MAX_STEPS."""
+    end: str
+    """One of `ENDS`; `success` iff `success` is true."""
+    statuses: tuple[str, ...]
+    """Executor status (one of `EXECUTOR_STATUSES`) per act step."""
+    interacted: tuple[bool, ...]
+    """Per act step: a task object or joint moved beyond the task's interaction threshold."""
+    entropy_before: tuple[float, ...] = ()
+    """Per step: ROI occupancy entropy (mean bits per voxel) seen before the NBV move; empty when not measured."""
+    entropy_after: tuple[float, ...] = ()
+    """Per step: ROI occupancy entropy seen after the NBV move; empty exactly when `entropy_before` is."""
+    entropy_initial: tuple[float, ...] = ()
+    """Per step: entropy of that step's ROI seen from the episode's initial viewpoint; empty when not measured."""
+    viewpoints: tuple[tuple[float, float], ...] = ()
+    """Per step: chosen camera (theta, phi) in radians, world frame; empty for fixed cameras."""
+
+    def __post_init__(self) -> None:
+        for name in ("statuses", "interacted", "entropy_before", "entropy_after", "entropy_initial"):
+            object.__setattr__(self, name, tuple(getattr(self, name)))
+        object.__setattr__(self, "viewpoints", tuple(tuple(v) for v in self.viewpoints))
+        _validate(self)
+
+    def to_dict(self) -> dict:
+        """Plain JSON-ready dict (tuples become lists)."""
+        d = asdict(self)
+        d["viewpoints"] = [list(v) for v in self.viewpoints]
+        return {k: list(v) if isinstance(v, tuple) else v for k, v in d.items()}
+
+    @classmethod
+    def from_dict(cls, d: dict) -> "EpisodeRecord":
+        """Inverse of `to_dict`; unknown or missing keys raise ValueError."""
+        names = set(cls.__dataclass_fields__)
+        if set(d) - names:
+            raise ValueError(f"EpisodeRecord: unknown keys {sorted(set(d) - names)}")
+        try:
+            return cls(**d)
+        except TypeError as e:
+            raise ValueError(f"EpisodeRecord: {e}") from None
+
+
+def _validate(r: EpisodeRecord) -> None:
+    """Raise ValueError where a record is inconsistent."""
+    def fail(msg: str) -> None:
+        raise ValueError(f"EpisodeRecord: {msg}")
+
+    if not isinstance(r.success, bool):
+        fail(f"success must be a bool, got {r.success!r}")
+    if isinstance(r.length, bool) or not isinstance(r.length, int) or not 1 <= r.length <= MAX_STEPS:
+        fail(f"length must be an int in 1..{MAX_STEPS}, got {r.length!r}")
+    if r.end not in ENDS:
+        fail(f"end must be one of {ENDS}, got {r.end!r}")
+    if r.success != (r.end == "success"):
+        fail(f"success={r.success} contradicts end={r.end!r}")
+    if r.end == "timeout" and r.length != MAX_STEPS:
+        fail(f"a timeout uses all {MAX_STEPS} steps, got length {r.length}")
+    for name in ("statuses", "interacted"):
+        if len(getattr(r, name)) != r.length:
+            fail(f"{name} has {len(getattr(r, name))} entries for length {r.length}")
+    for name in ("entropy_before", "entropy_after", "entropy_initial", "viewpoints"):
+        if len(getattr(r, name)) not in (0, r.length):
+            fail(f"{name} has {len(getattr(r, name))} entries; expected 0 or length {r.length}")
+    if bool(r.entropy_before) != bool(r.entropy_after):
+        fail("entropy_before and entropy_after must both be given or both be empty")
+    if bad := [s for s in r.statuses if s not in EXECUTOR_STATUSES]:
+        fail(f"unknown executor status {bad[0]!r}; expected one of {EXECUTOR_STATUSES}")
+    if r.end == "execution_failure" and r.statuses[-1] == "reached":
+        fail("an execution failure must end on a failed executor status")
+    if any(not isinstance(x, bool) for x in r.interacted):
+        fail("interacted must hold bools")
+    for name in ("entropy_before", "entropy_after", "entropy_initial"):
+        if any(not _finite(x) for x in getattr(r, name)):
+            fail(f"{name} must hold finite numbers")
+    if any(len(v) != 2 or not all(_finite(x) for x in v) for v in r.viewpoints):
+        fail("viewpoints must be finite (theta, phi) pairs")
+
+
+def _finite(x: object) -> bool:
+    """A real, finite number (not a bool)."""
+    return isinstance(x, (int, float)) and not isinstance(x, bool) and math.isfinite(x)
+
+
+def _mean(values: list[float]) -> float:
+    """Mean over episodes; an empty episode list is an error."""
+    if not values:
+        raise ValueError("no episode records")
+    return sum(values) / len(values)
+
+
+def success_rate(records: list[EpisodeRecord]) -> float:
+    """SR: fraction of episodes that succeed."""
+    return _mean([float(r.success) for r in records])
+
+
+def episode_length(records: list[EpisodeRecord]) -> float:
+    """EL: mean act steps per episode, a failed episode counting `MAX_STEPS` (paper Table II)."""
+    return _mean([float(r.length if r.success else MAX_STEPS) for r in records])
+
+
+def execution_failure_rate(records: list[EpisodeRecord]) -> float:
+    """EF: fraction of episodes ended by an executor failure status."""
+    return _mean([float(r.end == "execution_failure") for r in records])
+
+
+def timeout_rate(records: list[EpisodeRecord]) -> float:
+    """TO: fraction of episodes that used all `MAX_STEPS` steps without success."""
+    return _mean([float(r.end == "timeout") for r in records])
+
+
+def first_interaction(records: list[EpisodeRecord]) -> float:
+    """FI: mean 1-based index of the first interacting step; `MAX_STEPS` when none interacted."""
+    return _mean([float(r.interacted.index(True) + 1 if any(r.interacted) else MAX_STEPS) for r in records])
+
+
+def non_interactive_steps(records: list[EpisodeRecord]) -> float:
+    """NI: mean non-interactive steps per episode, a failed episode's untaken steps counting as such."""
+    padding = [0 if r.success else MAX_STEPS - r.length for r in records]
+    return _mean([float(r.interacted.count(False) + p) for r, p in zip(records, padding)])
+
+
+def _episode_gains(records: list[EpisodeRecord], reference: str) -> list[float] | None:
+    """Per episode, sum_t (reference - entropy_after); None when no record measured `reference`."""
+    if not records:
+        raise ValueError("no episode records")
+    measured = [bool(getattr(r, reference)) and bool(r.entropy_after) for r in records]
+    if not any(measured):
+        return None
+    if not all(measured):
+        raise ValueError(f"{reference}/entropy_after measured in some episodes but not others")
+    return [sum(a - b for a, b in zip(getattr(r, reference), r.entropy_after)) for r in records]
+
+
+def assig(records: list[EpisodeRecord]) -> float:
+    """ASSIG, paper Eq. (ASSIG): (1/L) sum_l sum_t dE^{l,t}, dE = entropy_before - entropy_after.
+
+    As the equation is written: summed over an episode's steps t (those taken, t = 0..length-1;
+    the paper's upper bound T is the episode length), averaged over the L episodes; a failed
+    episode contributes only the steps it took. dE is Eq. (voxel_entropy): the drop in mean
+    per-voxel ROI occupancy entropy (bits) across the NBV move of step t. The name ("average
+    single step") suggests a per-step mean instead; we follow the equation. NaN when the
+    episodes carry no entropies; for a fixed camera the evaluator records before == after,
+    which gives the paper's 0.
+    """
+    gains = _episode_gains(records, "entropy_before")
+    return math.nan if gains is None else _mean(gains)
+
+
+def assig_max(records: list[EpisodeRecord]) -> float:
+    """Largest single-episode term of ASSIG (our reading of Table III's "max"); NaN when unmeasured."""
+    gains = _episode_gains(records, "entropy_before")
+    return math.nan if gains is None else max(gains)
+
+
+def aiig(records: list[EpisodeRecord]) -> float:
+    """AIIG, paper Eq. (AIIG): (1/L) sum_l sum_t dE_init^{l,t}, dE_init = entropy_initial - entropy_after.
+
+    The paper names dE_init ("improvement relative to the initial viewpoint") without defining
+    it; our interpretation: the ROI of step t is scored from the episode's initial viewpoint
+    and from the viewpoint chosen at step t, and the drop is summed over the steps taken and
+    averaged over episodes, like ASSIG. NaN when `entropy_initial` was not measured (the
+    paper's N/A for the wrist and multi-camera methods).
+    """
+    gains = _episode_gains(records, "entropy_initial")
+    return math.nan if gains is None else _mean(gains)
+
+
+def aiig_max(records: list[EpisodeRecord]) -> float:
+    """Largest single-episode term of AIIG (our reading of Table III's "max"); NaN when unmeasured."""
+    gains = _episode_gains(records, "entropy_initial")
+    return math.nan if gains is None else max(gains)
+
+
+_METRIC_FUNCTIONS = dict(zip(METRICS, (success_rate, episode_length, execution_failure_rate, timeout_rate,
+                                       first_interaction, non_interactive_steps,
+                                       assig, assig_max, aiig, aiig_max)))
+
+
+def summarise(records: list[EpisodeRecord]) -> dict[str, float]:
+    """Every metric of `METRICS` over one seed's episodes."""
+    records = list(records)
+    if not all(isinstance(r, EpisodeRecord) for r in records):
+        raise ValueError("summarise expects EpisodeRecord objects")
+    return {name: f(records) for name, f in _METRIC_FUNCTIONS.items()}
+
+
+def aggregate(per_seed: list[dict[str, float]]) -> dict[str, dict[str, float]]:
+    """Mean and population std (ddof 0) over seeds of each metric: {metric: {"mean", "std"}}."""
+    if not per_seed:
+        raise ValueError("aggregate needs at least one seed")
+    if missing := [m for m in METRICS if any(m not in s for s in per_seed)]:
+        raise ValueError(f"aggregate: seed summaries lack {missing}")
+    out = {}
+    for m in METRICS:
+        xs = [float(s[m]) for s in per_seed]
+        mean = sum(xs) / len(xs)
+        out[m] = {"mean": mean, "std": math.sqrt(sum((x - mean) ** 2 for x in xs) / len(xs))}
+    return out

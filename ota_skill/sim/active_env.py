@@ -1,0 +1,337 @@
+"""ActiveCameraEnv: the ManiSkill base environment every task of the suite derives from.
+
+One step of the paper (Sec. III) is two environment phases:
+
+* **observe** - the action is a camera target ``(theta, phi)`` on the hemisphere
+  (:mod:`ota_skill.sim.viewpoints`); the active camera moves there and the new view comes
+  back. The arm does not move, the reward is 0 and the episode cannot end.
+* **act** - the action is a gripper target ``[x, y, z, qw, qx, qy, qz, gripper_open]`` in the
+  world frame; :class:`~ota_skill.sim.executor.Executor` drives the arm there, then the task
+  reward (1 on success), the execution status and the termination come back.
+
+Fixed-camera methods use a camera set without ``active``: observe is skipped and every step
+is an act step. An episode has at most ``MAX_STEPS`` act steps. Every tensor carries the
+leading ``num_envs`` axis. The camera mount is a kinematic actor, so on the GPU backend a
+moved viewpoint is pushed with ``_gpu_apply_all``/``_gpu_fetch_all`` as ManiSkill requires.
+
+Reconfiguration (``_load_agent`` + ``_load_scene``) builds the table, the robot, the camera
+mount and the task's objects once; ``_initialize_episode`` re-poses them each episode.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from enum import IntEnum
+
+import gymnasium as gym
+import numpy as np
+import sapien
+import torch
+from mani_skill.agents.registration import register_agent
+from mani_skill.agents.robots.panda.panda_wristcam import PandaWristCam
+from mani_skill.envs.sapien_env import BaseEnv
+from mani_skill.sensors.camera import CameraConfig
+from mani_skill.utils import sapien_utils
+from mani_skill.utils.scene_builder.table import TableSceneBuilder
+from mani_skill.utils.structs.pose import Pose
+
+from . import cameras
+from .executor import Executor, ExecutorConfig, Status
+from .viewpoints import GRIDS, ViewpointGrid
+
+
+@register_agent()
+class PandaOTA(PandaWristCam):
+    """The Panda wrist-camera variant; its wrist camera is configured by the environment."""
+
+    uid = "panda_ota"
+
+    @property
+    def _sensor_configs(self):
+        return []
+
+
+class Phase(IntEnum):
+    """Which half of the paper's step the environment expects next."""
+
+    OBSERVE = 0
+    ACT = 1
+
+
+@dataclass
+class Keyframe:
+    """One demo waypoint, batched: tool target (N, 7), gripper state (N,), demo viewpoint (N, 2)."""
+
+    name: str
+    pose: torch.Tensor
+    gripper_open: torch.Tensor
+    view: torch.Tensor
+
+
+class ActiveCameraEnv(BaseEnv):
+    """A table-top Panda scene with an active camera on a hemisphere and RLBench's fixed cameras."""
+
+    SUPPORTED_ROBOTS = ["panda_ota"]
+    SUPPORTED_REWARD_MODES = ("sparse", "none")
+    agent: PandaOTA
+
+    MAX_STEPS = 10
+    """Act steps per episode (paper: 10)."""
+    ROBOT_BASE = (-0.615, 0.0, 0.0)
+    """Panda base position (m, world); the table top is z = 0."""
+    SCENE_BOUNDS = (-0.5, -0.5, -0.15, 0.5, 0.5, 0.85)
+    """The 1 m^3 workspace around the viewpoint centre (m): NBV's scene grid, and where act targets may lie."""
+    INTERACTION_THRESHOLD = 0.01
+    """An act step interacts when a task body moves or a task joint turns by more than this (m or rad)."""
+    ROBOT_INIT_QPOS_NOISE = 0.02
+    """Std of the Gaussian noise added to the Panda's rest joints at reset (rad)."""
+
+    def __init__(self, *args, camera_set: str = "active", viewpoint_grid: str | ViewpointGrid = "paper",
+                 executor: ExecutorConfig = ExecutorConfig(), robot_uids: str = "panda_ota",
+                 obs_mode: str = "rgb+depth+segmentation", control_mode: str = "pd_joint_pos", **kwargs):
+        self.camera_names = cameras.parse_camera_set(camera_set)
+        self.camera_set = camera_set
+        if isinstance(viewpoint_grid, str):
+            if viewpoint_grid not in GRIDS:
+                raise ValueError(f"unknown viewpoint grid {viewpoint_grid!r}: use one of {sorted(GRIDS)}")
+            viewpoint_grid = GRIDS[viewpoint_grid]
+        self.grid = viewpoint_grid
+        self.observe_enabled = "active" in self.camera_names
+        self._executor_config = executor
+        self._executor: Executor | None = None
+        self.phase = Phase.OBSERVE if self.observe_enabled else Phase.ACT
+        if control_mode != "pd_joint_pos":
+            raise ValueError(f"the executor drives pd_joint_pos; control_mode={control_mode!r} is not supported")
+        super().__init__(*args, robot_uids=robot_uids, obs_mode=obs_mode, control_mode=control_mode, **kwargs)
+        self._set_action_spaces()
+
+    # -- configuration ----------------------------------------------------------------------
+    @property
+    def _default_sensor_configs(self):
+        size, fov, near, far = cameras.IMAGE_SIZE, cameras.FOV, cameras.NEAR, cameras.FAR
+        configs = []
+        for name in self.camera_names:
+            if name == "active":
+                configs.append(CameraConfig("active", sapien.Pose(), size, size, fov, near, far,
+                                            mount=self.camera_mount))
+            elif name == "wrist":
+                configs.append(CameraConfig("wrist", sapien.Pose(), size, size, fov, near, far,
+                                            mount=self.agent.robot.links_map[cameras.WRIST_MOUNT_LINK]))
+            else:
+                eye = cameras.FRONT_EYE if name == "front" else cameras.OVERHEAD_EYE
+                configs.append(CameraConfig(name, sapien_utils.look_at(eye, cameras.FIXED_TARGET),
+                                            size, size, fov, near, far))
+        return configs
+
+    @property
+    def _default_human_render_camera_configs(self):
+        pose = sapien_utils.look_at([0.9, -0.9, 0.9], [0.0, 0.0, 0.15])
+        return CameraConfig("render_camera", pose, 512, 512, 1.0, 0.01, 100)
+
+    # -- reconfiguration: what every task shares --------------------------------------------
+    def _load_agent(self, options: dict):
+        super()._load_agent(options, sapien.Pose(p=list(self.ROBOT_BASE)))
+        self.table_scene = TableSceneBuilder(self, robot_init_qpos_noise=self.ROBOT_INIT_QPOS_NOISE)
+        self.table_scene.build()
+        mount = self.scene.create_actor_builder()
+        mount.initial_pose = sapien.Pose(p=[0, 0, 1])
+        self.camera_mount = mount.build_kinematic(name="camera_mount")
+
+    # -- episode initialisation -------------------------------------------------------------
+    def _initialize_episode(self, env_idx: torch.Tensor, options: dict):
+        """Reset the table, the robot (rest pose + noise), the camera and the phase; tasks extend it."""
+        with torch.device(self.device):
+            b = len(env_idx)
+            self.table_scene.table.set_pose(sapien.Pose(p=[-0.12, 0, -0.9196429], q=[0.7071068, 0, 0, 0.7071068]))
+            rest = torch.as_tensor(self.agent.keyframes["rest"].qpos, dtype=torch.float32)
+            noise = self._batched_episode_rng[env_idx].normal(0, self.ROBOT_INIT_QPOS_NOISE, len(rest))
+            qpos = rest + torch.as_tensor(noise, dtype=torch.float32)
+            qpos[:, -2:] = rest[-2:]
+            self.agent.reset(qpos)
+            self.agent.robot.set_pose(sapien.Pose(p=list(self.ROBOT_BASE)))
+            if not hasattr(self, "viewpoint"):
+                self.viewpoint = self.grid.initial(self.num_envs).to(self.device)
+                self.gripper_open = torch.ones(self.num_envs, dtype=torch.bool)
+                self.last_status = torch.full((self.num_envs,), Status.REACHED, dtype=torch.int32)
+                self.interacted = torch.zeros(self.num_envs, dtype=torch.bool)
+            self.viewpoint[env_idx] = self.grid.initial(b).to(self.device)
+            self.camera_mount.set_pose(self._camera_pose(self.viewpoint[env_idx]))
+            self.gripper_open[env_idx] = True
+            self.last_status[env_idx] = Status.REACHED
+            self.interacted[env_idx] = False
+            self.phase = Phase.OBSERVE if self.observe_enabled else Phase.ACT
+
+    def _sample(self, env_idx: torch.Tensor, low, high) -> torch.Tensor:
+        """Seeded per-env uniform samples in [low, high] (array-likes of one shape) -> (b, *shape)."""
+        low, high = np.asarray(low, dtype=np.float64), np.asarray(high, dtype=np.float64)
+        draw = self._batched_episode_rng[env_idx].uniform(0.0, 1.0, low.shape if low.shape else 1)
+        x = low + (high - low) * np.asarray(draw).reshape(len(env_idx), *low.shape)
+        return torch.as_tensor(x, dtype=torch.float32, device=self.device)
+
+    # -- the two phases ----------------------------------------------------------------------
+    def _camera_pose(self, angles: torch.Tensor) -> Pose:
+        """Look-at pose of the active camera for (N, 2) viewpoint angles."""
+        eye = self.grid.position(angles)
+        return sapien_utils.look_at(eye, torch.tensor(self.grid.centre).to(eye).expand_as(eye))
+
+    def set_viewpoint(self, angles: torch.Tensor) -> None:
+        """Move the active camera of every env to (N, 2) angles (validated; no rendering)."""
+        angles = torch.as_tensor(angles, dtype=torch.float32, device=self.device)
+        self.grid.validate(angles)
+        if len(angles) != self.num_envs:
+            raise ValueError(f"viewpoint has {len(angles)} rows, the env has num_envs={self.num_envs}")
+        self.viewpoint = angles.clone()
+        self.camera_mount.set_pose(self._camera_pose(angles))
+        if self.gpu_sim_enabled:
+            self.scene._gpu_apply_all()
+            self.scene._gpu_fetch_all()
+
+    def drive(self, q_arm: torch.Tensor) -> None:
+        """One control step towards arm joint targets (N, 7), the gripper held at its command."""
+        grip = torch.where(self.gripper_open, 1.0, -1.0).to(q_arm)[:, None]
+        self._step_action(torch.cat([q_arm, grip], dim=-1))
+
+    @property
+    def executor(self) -> Executor:
+        """The arm executor (built on first use, after the robot exists)."""
+        if self._executor is None:
+            self._executor = Executor(self, self._executor_config)
+        return self._executor
+
+    def step(self, action):
+        """One phase: a viewpoint in observe, a gripper target in act (see the module docstring)."""
+        a = self._parse_action(action)
+        zeros = torch.zeros(self.num_envs, dtype=torch.bool, device=self.device)
+        if self.phase == Phase.OBSERVE:
+            self.set_viewpoint(a)
+            self.phase = Phase.ACT
+            info = self.get_info()
+            obs = self.get_obs(info)
+            return obs, torch.zeros(self.num_envs, device=self.device), zeros, zeros, info
+        before = self._interaction_state()
+        pose = Pose.create_from_pq(a[:, :3], a[:, 3:7])
+        self.last_status = self.executor.execute(pose, a[:, 7] > 0.5)
+        self.interacted = (self._interaction_state() - before).abs().amax(dim=-1) > self.INTERACTION_THRESHOLD
+        self._elapsed_steps += 1
+        self.phase = Phase.OBSERVE if self.observe_enabled else Phase.ACT
+        info = self.get_info()
+        obs = self.get_obs(info, unflattened=True)
+        reward = self.get_reward(obs=obs, action=a, info=info)
+        obs = self._flatten_raw_obs(obs)
+        terminated = info["success"] | info["fail"]
+        return obs, reward, terminated, zeros, info
+
+    def _parse_action(self, action) -> torch.Tensor:
+        """The current phase's action as a validated (N, D) tensor; ValueError on anything else."""
+        key, width = ("view", 2) if self.phase == Phase.OBSERVE else ("pose", 8)
+        if isinstance(action, dict):
+            if key not in action:
+                raise ValueError(f"the env is in the {self.phase.name.lower()} phase and expects "
+                                 f"action[{key!r}]; got keys {sorted(action)}")
+            action = action[key]
+        a = torch.as_tensor(np.asarray(action) if not torch.is_tensor(action) else action,
+                            dtype=torch.float32, device=self.device)
+        if a.ndim == 1:
+            a = a[None]
+        if a.shape != (self.num_envs, width):
+            raise ValueError(f"the {self.phase.name.lower()} phase expects a {key} action of shape "
+                             f"({self.num_envs}, {width}), got {tuple(a.shape)}")
+        if not torch.isfinite(a).all():
+            raise ValueError(f"{key} action contains NaN or inf: {a.tolist()}")
+        if key == "view":
+            self.grid.validate(a)
+            return a
+        lo, hi = torch.tensor(self.SCENE_BOUNDS, device=self.device).view(2, 3)
+        centre = torch.tensor(self.grid.centre, device=self.device)
+        outside = ((a[:, :3] < lo + centre) | (a[:, :3] > hi + centre)).any(-1)
+        if outside.any():
+            raise ValueError(f"gripper target {a[outside, :3].tolist()} lies outside the workspace "
+                             f"{self.SCENE_BOUNDS} (m, around {self.grid.centre})")
+        norm = a[:, 3:7].norm(dim=-1, keepdim=True)
+        if (norm < 1e-6).any():
+            raise ValueError("gripper target quaternion has zero norm")
+        if ((a[:, 7] < 0) | (a[:, 7] > 1)).any():
+            raise ValueError(f"gripper_open must lie in [0, 1], got {a[:, 7].tolist()}")
+        return torch.cat([a[:, :3], a[:, 3:7] / norm, a[:, 7:]], dim=-1)
+
+    def _set_action_spaces(self) -> None:
+        """Dict action space: 'view' (theta, phi) in radians, 'pose' [xyz, wxyz, gripper_open]."""
+        b = self.grid.bounds.numpy()
+        lo, hi = np.array(self.SCENE_BOUNDS, dtype=np.float32).reshape(2, 3) + np.array(self.grid.centre)
+        pose_lo = np.concatenate([lo, -np.ones(4), [0.0]]).astype(np.float32)
+        pose_hi = np.concatenate([hi, np.ones(4), [1.0]]).astype(np.float32)
+        self.single_action_space = gym.spaces.Dict({
+            "view": gym.spaces.Box(b[0].astype(np.float32), b[1].astype(np.float32)),
+            "pose": gym.spaces.Box(pose_lo, pose_hi)})
+        n = self.num_envs
+        self.action_space = gym.spaces.Dict({
+            "view": gym.spaces.Box(np.tile(b[0], (n, 1)).astype(np.float32), np.tile(b[1], (n, 1)).astype(np.float32)),
+            "pose": gym.spaces.Box(np.tile(pose_lo, (n, 1)), np.tile(pose_hi, (n, 1)))})
+
+    # -- info, reward, observation --------------------------------------------------------------
+    def get_info(self) -> dict:
+        """The task's evaluation plus phase, execution status and whether the last act step interacted."""
+        info = super().get_info()
+        info["execution_status"] = self.last_status.clone()
+        info["fail"] = self.last_status != Status.REACHED
+        info["interacted"] = self.interacted.clone()
+        info["phase"] = torch.full((self.num_envs,), int(self.phase), device=self.device)
+        return info
+
+    def compute_sparse_reward(self, obs, action, info) -> torch.Tensor:
+        """The task reward r_task: 1 on success, else 0 (the paper's r_task in [0, 1])."""
+        return info["success"].float()
+
+    def _get_obs_extra(self, info: dict) -> dict:
+        """Proprioception every method sees: tool pose, gripper state, camera viewpoint, phase."""
+        return dict(
+            tcp_pose=self.agent.tcp.pose.raw_pose,
+            gripper_open=self.gripper_open.float(),
+            finger_qpos=self.agent.robot.get_qpos()[:, -2:],
+            camera=self.viewpoint.clone(),
+            phase=info["phase"].float(),
+        )
+
+    def _interaction_state(self) -> torch.Tensor:
+        """Positions of the task's dynamic bodies and joint positions of its articulations, (N, D)."""
+        parts = [a.pose.p for name, a in self.scene.actors.items()
+                 if name not in ("camera_mount", "table-workspace", "ground") and not a.px_body_type == "static"
+                 and not a.px_body_type == "kinematic"]
+        parts += [art.get_qpos() for name, art in self.scene.articulations.items() if art is not self.agent.robot]
+        if not parts:
+            return torch.zeros(self.num_envs, 1, device=self.device)
+        return torch.cat(parts, dim=-1)
+
+    # -- state save / restore ---------------------------------------------------------------
+    def get_state_dict(self):
+        """ManiSkill's sim state plus the phase, gripper command and act-step count."""
+        state = super().get_state_dict()
+        state["ota"] = dict(phase=torch.full((self.num_envs, 1), float(self.phase), device=self.device),
+                            gripper_open=self.gripper_open.float()[:, None],
+                            elapsed_steps=self._elapsed_steps.float()[:, None])
+        return state
+
+    def set_state_dict(self, state: dict, env_idx: torch.Tensor = None):
+        """Restore a state from :meth:`get_state_dict`; the viewpoint follows the restored mount."""
+        state = dict(state)
+        extra = state.pop("ota", None)
+        super().set_state_dict(state, env_idx)
+        self.viewpoint = self.grid.spherical(self.camera_mount.pose.p).to(self.device)
+        if extra is not None:
+            self.phase = Phase(int(extra["phase"][0, 0]))
+            self.gripper_open = torch.as_tensor(extra["gripper_open"][:, 0] > 0.5, device=self.device)
+            self._elapsed_steps = torch.as_tensor(extra["elapsed_steps"][:, 0], device=self.device).to(torch.int32)
+
+    # -- demo helpers (tasks implement demo_keyframes) ------------------------------------------
+    def demo_keyframes(self) -> list[Keyframe]:
+        """The scripted demo's waypoints for the current episode, in order."""
+        raise NotImplementedError
+
+    def view_towards(self, point: torch.Tensor, direction: torch.Tensor) -> torch.Tensor:
+        """Viewpoint where the ray from point (N, 3) along direction (N, 3) meets the sphere, clipped to the grid."""
+        c = torch.tensor(self.grid.centre, device=point.device)
+        d = direction / direction.norm(dim=-1, keepdim=True)
+        o = point - c
+        bq = (o * d).sum(-1)
+        t = -bq + torch.sqrt(bq ** 2 - (o * o).sum(-1) + self.grid.radius ** 2)
+        return self.grid.clip(self.grid.spherical(point + t[:, None] * d))

@@ -1,0 +1,27 @@
+"""The eight viewpoint-constrained tasks, registered as ``OTA-<Name>-v1`` on import."""
+
+from __future__ import annotations
+
+import gymnasium as gym
+
+from . import open_drawer, press_switch  # noqa: F401  (registers the environments)
+
+TASK_IDS = {
+    "open_drawer": "OTA-OpenDrawer-v1",
+    "press_switch": "OTA-PressSwitch-v1",
+}
+"""Task name -> registered environment id."""
+
+
+def env_id(task: str) -> str:
+    """Registered id of a task name (or id); ValueError for an unknown task."""
+    if task in TASK_IDS:
+        return TASK_IDS[task]
+    if task in TASK_IDS.values():
+        return task
+    raise ValueError(f"unknown task {task!r}: use one of {sorted(TASK_IDS)}")
+
+
+def make(task: str, **kwargs) -> gym.Env:
+    """``gymnasium.make`` for a task name or id, with a clear error for an unknown task."""
+    return gym.make(env_id(task), **kwargs)

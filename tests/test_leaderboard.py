@@ -1,0 +1,296 @@
+"""Leaderboard: schema validation, atomic upserts, rendered tables and figures."""
+import math
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import pandas as pd
+import pytest
+
+from ota_skill import leaderboard as lb
+from ota_skill.metrics import METRICS, EpisodeRecord
+from ota_skill.names import TASKS
+
+
+def row(method="ours", task="press_switch", seed=0, sr=0.5, **changes) -> dict:
+    """A valid results row; `changes` overrides any column."""
+    summary = {**dict.fromkeys(METRICS, 0.1), "sr": sr, "el": 5.0, "fi": 2.0, "ni": 3.0, "ef": 0.2, "to": 0.3}
+    r = lb.result_row(summary, method=method, task=task, seed=seed, profile="quick", episodes=5, updates=100,
+                      demos=30, device="cpu", run_id=f"{method}__{task}__{seed}")
+    return {**r, **changes}
+
+
+def temp_files(folder: Path) -> list[Path]:
+    """Temp files left in a folder."""
+    return list(folder.glob(".*.tmp"))
+
+
+def lines(path: Path) -> list[str]:
+    """A file's lines."""
+    return path.read_text().splitlines()
+
+
+# ---- schema ------------------------------------------------------------------------------------
+
+def test_result_row_matches_schema_and_round_trips(tmp_path):
+    r = row(notes="a, \"quoted\"\nnote", assig=math.nan)
+    assert list(r) == [c.name for c in lb.RESULTS_SCHEMA]
+    assert r["package_version"] and r["git_commit"] and r["date"]
+    path = tmp_path / "results.csv"
+    lb.upsert_rows(path, [r])
+    back = lb.read_results(path)
+    assert back.loc[0, "notes"] == r["notes"] and math.isnan(back.loc[0, "assig"])
+    assert back.loc[0, "sr"] == 0.5 and back.loc[0, "seed"] == 0 and not back.loc[0, "submission"]
+
+
+@pytest.mark.parametrize("edit, message", [
+    (lambda df: df.drop(columns="device"), r"missing column\(s\) \['device'\]"),
+    (lambda df: df.assign(extra="x"), r"unknown column\(s\) \['extra'\]"),
+    (lambda df: df.assign(sr="abc"), "column 'sr': bad value 'abc'"),
+    (lambda df: df.assign(sr="1.5"), "column 'sr': bad value '1.5'"),
+    (lambda df: df.assign(seed="1.5"), "column 'seed'"),
+    (lambda df: df.assign(submission="yes"), "column 'submission'"),
+    (lambda df: df.assign(profile="huge"), "column 'profile': bad value 'huge'"),
+    (lambda df: df.assign(task="stack_cups"), "column 'task'"),
+    (lambda df: df.assign(date="yesterday"), "column 'date'"),
+    (lambda df: df.assign(device=""), "column 'device'"),
+    (lambda df: df.assign(method="my_policy"), "not a known method"),
+    (lambda df: pd.concat([df, df]), "duplicate key"),
+])
+def test_schema_violations_raise(tmp_path, edit, message):
+    path = tmp_path / "results.csv"
+    lb.upsert_rows(path, [row()])
+    edit(pd.read_csv(path, dtype=str, keep_default_na=False)).to_csv(path, index=False)
+    with pytest.raises(lb.LeaderboardError, match=message):
+        lb.read_results(path)
+
+
+def test_submission_may_use_its_own_name_and_is_a_separate_key(tmp_path):
+    path = tmp_path / "results.csv"
+    lb.upsert_rows(path, [row(), row(submission=True), row(method="my_policy", submission=True)])
+    assert len(lb.read_results(path)) == 3
+
+
+def test_bad_new_rows_are_refused_before_touching_the_file(tmp_path):
+    path = tmp_path / "results.csv"
+    lb.upsert_rows(path, [row()])
+    before = path.read_bytes()
+    with pytest.raises(lb.LeaderboardError, match="profile"):
+        lb.upsert_rows(path, [row(seed=1, profile="nightly")])
+    with pytest.raises(lb.LeaderboardError, match="missing or unknown columns"):
+        lb.upsert_rows(path, [{k: v for k, v in row(seed=1).items() if k != "notes"}])
+    with pytest.raises(lb.LeaderboardError, match="duplicate key"):
+        lb.upsert_rows(path, [row(seed=1), row(seed=1)])
+    assert path.read_bytes() == before
+
+
+# ---- upsert --------------------------------------------------------------------------------------
+
+def test_rerun_replaces_its_own_row_only(tmp_path):
+    path = tmp_path / "results.csv"
+    lb.upsert_rows(path, [row(seed=0), row(seed=1), row(method="c2f_front")])
+    others = [ln for ln in lines(path) if "ours__press_switch__0" not in ln]
+    lb.upsert_rows(path, [row(seed=0, sr=0.9, notes="rerun")])
+    df = lb.read_results(path)
+    assert len(df) == 3
+    mine = df[(df.method == "ours") & (df.seed == 0)]
+    assert mine.sr.tolist() == [0.9] and mine.notes.tolist() == ["rerun"]
+    assert [ln for ln in lines(path) if "ours__press_switch__0" not in ln] == others  # verbatim
+
+
+def test_malformed_existing_csv_is_reported_not_overwritten(tmp_path):
+    path = tmp_path / "results.csv"
+    for garbage in ("", "method,task\nours\n", 'a,b\n1,2,3,4\n"unterminated\n', "not,a,leaderboard\n1,2,3\n"):
+        path.write_text(garbage)
+        with pytest.raises(lb.LeaderboardError):
+            lb.upsert_rows(path, [row()])
+        assert path.read_text() == garbage
+    assert temp_files(tmp_path) == []
+
+
+def test_truncated_row_is_reported(tmp_path):
+    path = tmp_path / "results.csv"
+    lb.upsert_rows(path, [row(), row(seed=1)])
+    text = path.read_text()
+    path.write_text(text[: text.rindex(",ours__")])  # the last row loses its trailing fields
+    with pytest.raises(lb.LeaderboardError, match="row 2 has 22 fields, the header 24"):
+        lb.read_results(path)
+
+
+def test_failed_replace_keeps_old_file_and_leaves_no_temp(tmp_path, monkeypatch):
+    path = tmp_path / "results.csv"
+    lb.upsert_rows(path, [row()])
+    before = path.read_bytes()
+
+    def killed(*args):
+        raise KeyboardInterrupt("killed during write")
+    monkeypatch.setattr(os, "replace", killed)
+    with pytest.raises(KeyboardInterrupt):
+        lb.upsert_rows(path, [row(seed=1)])
+    assert path.read_bytes() == before and temp_files(tmp_path) == []
+
+
+def test_writer_dying_half_way_keeps_old_file_and_leaves_no_temp(tmp_path, monkeypatch):
+    path = tmp_path / "results.csv"
+    lb.upsert_rows(path, [row()])
+    before = path.read_bytes()
+
+    def half_written(self, f, **kwargs):
+        f.write(b"method,task\nours,")
+        raise OSError("disk full")
+    monkeypatch.setattr(pd.DataFrame, "to_csv", half_written)
+    with pytest.raises(OSError, match="disk full"):
+        lb.upsert_rows(path, [row(seed=1)])
+    assert path.read_bytes() == before and temp_files(tmp_path) == []
+
+
+def test_sigkill_before_rename_keeps_old_file_and_next_write_cleans_up(tmp_path):
+    path = tmp_path / "results.csv"
+    lb.upsert_rows(path, [row()])
+    before = path.read_bytes()
+    script = (
+        "import os, signal, sys\n"
+        "from ota_skill import leaderboard as lb\n"
+        "sys.path.insert(0, sys.argv[2])\n"
+        "from test_leaderboard import row\n"
+        "os.fsync = lambda fd: os.kill(os.getpid(), signal.SIGKILL)\n"
+        "lb.upsert_rows(sys.argv[1], [row(seed=1)])\n")
+    proc = subprocess.run([sys.executable, "-c", script, str(path), str(Path(__file__).parent)])
+    assert proc.returncode == -9
+    assert path.read_bytes() == before
+    assert len(temp_files(tmp_path)) == 1  # a killed writer cannot clean up ...
+    lb.upsert_rows(path, [row(seed=2)])
+    assert temp_files(tmp_path) == []  # ... the next writer, holding the lock, does
+    assert lb.read_results(path).seed.tolist() == [0, 2]
+
+
+def test_viewpoints_rerun_replaces_all_rows_of_its_run(tmp_path):
+    path = tmp_path / "viewpoints.csv"
+    ep = EpisodeRecord(success=True, length=2, end="success", statuses=["reached"] * 2, interacted=[True, True],
+                       viewpoints=[(0.5, -1.0), (0.6, 1.0)])
+    fixed = EpisodeRecord(success=True, length=1, end="success", statuses=["reached"], interacted=[True])
+    assert lb.viewpoint_rows([fixed], method="c2f_front", task="press_switch", seed=0, profile="quick") == []
+    lb.upsert_viewpoints(path, lb.viewpoint_rows([ep, ep], method="ours", task="press_switch", seed=0, profile="quick")
+                         + lb.viewpoint_rows([ep], method="bc_active", task="press_switch", seed=0, profile="quick"))
+    other = lb.read_viewpoints(path).query("method == 'bc_active'").reset_index(drop=True)
+    lb.upsert_viewpoints(path, lb.viewpoint_rows([ep], method="ours", task="press_switch", seed=0, profile="quick"))
+    df = lb.read_viewpoints(path)
+    assert len(df[df.method == "ours"]) == 2  # 4 old rows replaced by 2
+    pd.testing.assert_frame_equal(df[df.method == "bc_active"].reset_index(drop=True), other)
+    with pytest.raises(lb.LeaderboardError, match="column 'theta'"):
+        lb.upsert_viewpoints(path, [{**lb.viewpoint_rows([ep], method="ours", task="press_switch", seed=1,
+                                                           profile="quick")[0], "theta": 2.0}])
+
+
+# ---- paper numbers ---------------------------------------------------------------------------------
+
+@pytest.mark.parametrize("table", ["sr", "el"])
+def test_paper_averages_match_their_task_cells(table):
+    for method, cells in lb.PAPER[table].items():
+        assert set(cells) == set(TASKS) | {"avg"}
+        mean = sum(cells[t][0] for t in TASKS) / len(TASKS)
+        assert abs(mean - cells["avg"][0]) <= 0.0065, method  # C2F (f+w) SR: the paper prints .72 for .726
+
+
+def test_paper_tables_agree_with_each_other():
+    ours = lb.PAPER["ablation"]["ours"]
+    assert ours == lb.PAPER["demos"]["ours"]
+    assert (ours["sr"], ours["el"]) == (lb.PAPER["sr"]["ours"]["avg"][0], lb.PAPER["el"]["ours"]["avg"][0])
+    info = lb.PAPER["info"]["ours"]
+    assert (ours["fi"], ours["ni"], ours["assig"], ours["aiig"]) == (info["fi"][0], info["ni"][0],
+                                                                       info["assig"][0], info["aiig"][0])
+    for table in ("ablation", "demos"):
+        for r in lb.PAPER[table].values():
+            assert abs(r["sr"] + r["ef"] + r["to"] - 1) <= 0.011
+
+
+# ---- render ---------------------------------------------------------------------------------------
+
+@pytest.fixture
+def board(tmp_path):
+    """A tiny results.csv + viewpoints.csv: ours (2 seeds, 2 tasks), C2F front, a submission."""
+    results = tmp_path / "leaderboard" / "results.csv"
+    lb.upsert_rows(results, [
+        row(seed=0, sr=0.7), row(seed=1, sr=0.9),
+        row(task="open_drawer", seed=0, sr=0.4), row(task="open_drawer", seed=1, sr=0.6),
+        row(method="c2f_front", sr=0.5, assig=0.0, assig_max=0.0, aiig=math.nan, aiig_max=math.nan),
+        row(method="my_policy", sr=0.25, submission=True),
+    ])
+    ep = EpisodeRecord(success=True, length=1, end="success", statuses=["reached"], interacted=[True],
+                       viewpoints=[(0.5, 0.25)])
+    lb.upsert_viewpoints(results.parent / "viewpoints.csv",
+                         lb.viewpoint_rows([ep], method="ours", task="press_switch", seed=0, profile="quick"))
+    return results
+
+
+def table_rows(md: str, title: str) -> list[list[str]]:
+    """The cells of the markdown table under a heading that starts with `title`."""
+    block = md.split(f"### {title}", 1)[1].split("###", 1)[0]
+    return [[c.strip() for c in ln.strip("|").split(" | ")] for ln in block.splitlines()
+            if ln.startswith("|") and not ln.startswith("| ---")]
+
+
+def test_render_tables(board):
+    md = lb.render(board, board.parent).read_text()
+    assert "## Profile `quick`" in md
+    assert "profile `quick` · updates 100 · demos 30 · seeds 0/1 · episodes 5 per seed · device cpu · †" in md
+    t1 = table_rows(md, "Table I")
+    assert t1[0] == ["Method", "Source", "Open Drawer", "Press Switch", "On Average"]
+    by_label = {(r[0] or prev[0], r[1]): r for prev, r in zip([t1[0]] + t1, t1)}
+    assert by_label[("C2F (front)", "measured")][2:] == ["–", "0.50 ± 0.00", "0.50 ± 0.00"]
+    assert by_label[("C2F (front)", "paper")][2:] == ["0.37 ± 0.04", "0.86 ± 0.06", "0.50 ± 0.30"]
+    # ours: open drawer (0.4, 0.6), press switch (0.7, 0.9); average over the two task means 0.5 and 0.8
+    assert by_label[("Ours (active)", "measured")][2:] == ["0.50 ± 0.10", "0.80 ± 0.10", "0.65 ± 0.15"]
+    assert by_label[("Ours (active)", "paper")][2:] == ["0.50 ± 0.03", "0.85 ± 0.03", "0.76 ± 0.15"]
+    assert by_label[("my_policy †", "measured")][2:] == ["–", "0.25 ± 0.00", "0.25 ± 0.00"]
+    assert ("my_policy †", "paper") not in by_label
+    t2 = table_rows(md, "Table II")
+    assert t2[1][2:] == ["–", "5.00 ± 0.00", "5.00 ± 0.00"] and t2[2][4] == "6.80 ± 2.20"
+    t3 = table_rows(md, "Table III")
+    assert t3[1] == ["C2F (front)", "measured", "0.0% / 0.0%", "N/A", "2.00 ± 0.00", "3.00 ± 0.00"]
+    assert t3[2] == ["", "paper", "0.0% / 0.0%", "0.0% / 0.0%", "3.41 ± 2.28", "4.17 ± 2.74"]
+    assert t3[4] == ["", "paper", "3.5% / 6.9%", "6.8% / 25.1%", "1.64 ± 0.61", "2.15 ± 1.03"]
+    assert "### Ablation" not in md and "### Demo count" not in md
+
+
+def test_render_ablation_and_demo_tables_when_those_runs_exist(board):
+    lb.upsert_rows(board, [row(method="ours_no_align", sr=0.3, demos=30), row(method="ours_no_aug_aux", sr=0.2),
+                           row(method="ours_demos15", sr=0.4, demos=15)])
+    md = lb.render(board, board.parent).read_text()
+    ab = table_rows(md, "Ablation")
+    assert ab[0] == ["Method", "Source", "align", "aug", "aux", "SR", "EF", "TO", "EL", "FI", "NI", "AIIG", "ASSIG"]
+    assert ab[1] == ["Ours without align", "measured", "✗", "✓", "✓", "0.30", "0.20", "0.30", "5.00", "2.00",
+                     "3.00", "0.100", "0.100"]
+    assert ab[2] == ["", "paper", "✗", "✓", "✓", "0.34", "0.53", "0.14", "7.61", "4.33", "5.81", "0.046", "0.082"]
+    assert ab[3][:5] == ["Ours without aug + aux", "measured", "✓", "✗", "✗"] and ab[4][0] == "Ours (active)"
+    assert ab[4][5] == "0.65"  # ours averaged over its two tasks
+    demo = table_rows(md, "Demo count")
+    assert [r[2] for r in demo[1:]] == ["15", "15", "30", "30"]
+    assert demo[2][3] == "0.51"
+    assert "demos 15/30" in md.split("### Demo count", 1)[1]
+
+
+def test_render_figures(board):
+    lb.render(board, board.parent)
+    figures = board.parent / "figures"
+    assert sorted(p.name for p in figures.iterdir()) == ["result_proportion_quick.png",
+                                                          "viewpoints_quick_press_switch.png"]
+    assert all(p.read_bytes()[:4] == b"\x89PNG" for p in figures.iterdir())
+    assert temp_files(figures) == [] and "figures/result_proportion_quick.png" in (board.parent / "LEADERBOARD.md").read_text()
+
+
+def test_main_regenerates_and_reports_errors(board, capsys):
+    assert lb.main(["--results", str(board)]) == 0
+    assert (board.parent / "LEADERBOARD.md").exists()
+    board.write_text("garbage\n1,2\n")
+    assert lb.main(["--results", str(board)]) == 2
+    assert "leaderboard:" in capsys.readouterr().err
+    assert lb.main(["--schema"]) == 0 and "| `run_id` | str |" in capsys.readouterr().out
+
+
+def test_module_entry_point(board):
+    out = subprocess.run([sys.executable, "-m", "ota_skill.leaderboard", "--results", str(board)],
+                         capture_output=True, text=True)
+    assert out.returncode == 0, out.stderr
+    assert "LEADERBOARD.md" in out.stdout
