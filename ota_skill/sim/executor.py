@@ -53,7 +53,7 @@ class ExecutorConfig:
     """Most control steps spent holding the final joint target to let the arm converge."""
     gripper_steps: int = 12
     """Control steps given to the gripper to open or close."""
-    max_control_steps: int = 200
+    max_control_steps: int = 400
     """Bound on the control steps of one act phase, path and settling included."""
     pos_tolerance: float = 0.01
     """Tool position error under which a target counts as reached (m)."""
@@ -108,17 +108,20 @@ class Executor:
         return self.robot.pose.inv() * pose
 
     def solve_ik(self, target: Pose, q0: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
-        """Joint solution (N, 7) for world-frame tool targets, seeded at full qpos q0 (N, 9), and success (N,).
+        """Joint solution (N, 7) for world-frame tool targets, seeded at full qpos q0 (N, 9), and success (N,)."""
+        return self._solve_ik_once(target, q0)
 
-        The Panda's fingers are symmetric, so a target turned by pi about the tool axis is the
-        same grasp: it is tried where the target itself has no solution within the joint limits.
-        """
-        q, ok = self._solve_ik_once(target, q0)
-        if not ok.all():
-            q_flip, ok_flip = self._solve_ik_once(flip_about_tool_axis(target), q0)
-            use = ~ok & ok_flip
-            q, ok = torch.where(use[:, None], q_flip, q), ok | ok_flip
-        return q, ok
+    def choose_grasp(self, target: Pose, q0: torch.Tensor) -> Pose:
+        """Of a target and its symmetric twin (turned by pi about the tool axis: the Panda's fingers
+        are symmetric, so both are the same grasp), the one with an IK solution closer to the
+        current tool orientation."""
+        twin = flip_about_tool_axis(target)
+        _, ok = self.solve_ik(target, q0)
+        _, ok_twin = self.solve_ik(twin, q0)
+        tcp_q = self.env.agent.tcp.pose.q
+        closer = rotation_error(tcp_q, twin.q) < rotation_error(tcp_q, target.q)
+        use_twin = ok_twin & (~ok | closer)
+        return Pose.create_from_pq(target.p, torch.where(use_twin[:, None], twin.q, target.q))
 
     def _solve_ik_once(self, target: Pose, q0: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
         """One IK solve per env (Pinocchio on CPU, batched on GPU); solutions wrapped by 2 pi into the limits."""
@@ -160,11 +163,13 @@ class Executor:
     def plan(self, target: Pose) -> tuple[torch.Tensor, torch.Tensor]:
         """Joint path (N, T, 7) from the current configuration to the target, and IK success (N,).
 
+        Of the target and its symmetric twin the one nearer the current orientation is taken.
         Sub-targets on the straight line are solved in order, each seeded by the last, so the
         path stays on one branch of the arm's kinematics; where one of them has no solution the
         target is solved directly and the path is a joint-space line.
         """
         q_now = self.robot.get_qpos()
+        target = self.choose_grasp(target, q_now)
         tcp = self.env.agent.tcp.pose
         dist = (target.p - tcp.p).norm(dim=-1).max().item()
         ang = rotation_error(target.q, tcp.q).max().item()

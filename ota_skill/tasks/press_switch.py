@@ -39,14 +39,14 @@ from ota_skill.sim.poses import pose7, rotate, tool_quat, yaw_quat
 class PressSwitchEnv(ActiveCameraEnv):
     """Flip a lever switch past 1 rad."""
 
-    BOX_HALF = (0.06, 0.06, 0.04)
+    BOX_HALF = (0.06, 0.06, 0.03)
     """Switch box half sizes (m)."""
-    LEVER_HALF = (0.012, 0.012, 0.06)
+    LEVER_HALF = (0.012, 0.012, 0.05)
     """Lever half sizes (m): it stands along its joint frame's z."""
-    LEVER_LIMITS = (-0.7, 0.7)
+    LEVER_LIMITS = (-0.6, 1.1)
     """Lever joint range (rad); positive tilts the tip away from the robot."""
     LEVER_START = -0.6
-    """Initial lever angle (rad): tilted towards the robot."""
+    """Initial lever angle (rad): tilted towards the robot, resting on its lower stop."""
     FLIP_THRESHOLD = 1.0
     """Success: the lever turned by more than this (rad)."""
     SPAWN_XY = ((-0.05, -0.15), (0.10, 0.15))
@@ -55,8 +55,8 @@ class PressSwitchEnv(ActiveCameraEnv):
     """(low, high) of the box yaw (rad)."""
     STANDOFF = 0.05
     """Distance behind the lever tip where the push starts (m)."""
-    PUSH_THROUGH = 0.16
-    """Length of the push past the start (m)."""
+    PUSH_END = (0.03, 0.045)
+    """Where the push ends: ahead of and above the hinge (m); the lever then stands past the threshold."""
     VIEW_ELEVATION = math.radians(45.0)
     """Upward tilt of the demo view ray (rad)."""
 
@@ -102,6 +102,7 @@ class PressSwitchEnv(ActiveCameraEnv):
         a = self.LEVER_START
         tip_local = torch.tensor([reach * math.sin(a), 0.0, hinge_h + reach * math.cos(a)], device=self.device)
         tip = self.switch.pose.p + rotate(q, tip_local)
+        hinge = self.switch.pose.p + rotate(q, torch.tensor([0.0, 0.0, hinge_h], device=self.device))
         push = rotate(q, torch.tensor([1.0, 0.0, 0.0], device=self.device))
         up = torch.tensor([0.0, 0.0, 1.0], device=self.device).expand_as(push)
         side = torch.cross(up, push, dim=-1)
@@ -113,6 +114,6 @@ class PressSwitchEnv(ActiveCameraEnv):
         waypoints = [
             ("above", start + up * 0.08, closed),
             ("behind", start, closed),
-            ("push", start + push * self.PUSH_THROUGH - up * 0.04, closed),
+            ("push", hinge + push * self.PUSH_END[0] + up * self.PUSH_END[1], closed),
         ]
         return [Keyframe(name, pose7(p, down_q), grip, view) for name, p, grip in waypoints]
