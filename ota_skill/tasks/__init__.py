@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import gymnasium as gym
+from mani_skill.utils.registration import REGISTERED_ENVS
 
 from . import open_drawer, press_switch  # noqa: F401  (registers the environments)
 
@@ -20,6 +21,11 @@ def env_id(task: str) -> str:
     if task in TASK_IDS.values():
         return task
     raise ValueError(f"unknown task {task!r}: use one of {sorted(TASK_IDS)}")
+
+
+def env_class(task: str) -> type:
+    """The environment class of a task name or id."""
+    return REGISTERED_ENVS[env_id(task)].cls
 
 
 def make(task: str, **kwargs) -> gym.Env:

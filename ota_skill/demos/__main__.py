@@ -1,0 +1,73 @@
+"""``python -m ota_skill.demos --task open_drawer --episodes 30``: record (or reuse) scripted demos.
+
+Prints one line per seed and ``success: k/N``; failing seeds are listed with the reason
+and stored as failures only. Demos are cached by task, seed and task-code version.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+import time
+
+from ota_skill import tasks
+
+from .record import record_episode
+from .storage import DEFAULT_ROOT, DemoStore, task_version
+
+
+def collect(task: str, episodes: int, first_seed: int = 0, root=DEFAULT_ROOT, force: bool = False,
+            quiet: bool = False) -> tuple[int, dict[int, str]]:
+    """Record seeds first_seed.. first_seed+episodes-1 of a task; returns (successes, failures by seed)."""
+    env = None
+    env_cls = tasks.env_class(task)
+    store = DemoStore(task, task_version(env_cls), root)
+    ok, failures = 0, {}
+    for seed in range(first_seed, first_seed + episodes):
+        t0 = time.time()
+        if store.has(seed) and not force:
+            ep, how = store.read(seed), "cached"
+        else:
+            if env is None:
+                env = tasks.make(task, render_backend="cpu")
+            ep, how = record_episode(env, task, seed), "recorded"
+            store.write(ep)
+        ok += ep.success
+        if not ep.success:
+            failures[seed] = ep.failure
+        if not quiet:
+            print(f"{task} seed {seed}: {'success' if ep.success else 'FAIL ' + ep.failure} "
+                  f"({how}, {len(ep.frames)} frames, {time.time() - t0:.1f} s)", flush=True)
+    if env is not None:
+        env.close()
+    return ok, failures
+
+
+def main(argv=None) -> int:
+    p = argparse.ArgumentParser(prog="python -m ota_skill.demos", description=__doc__.splitlines()[0])
+    which = p.add_mutually_exclusive_group(required=True)
+    which.add_argument("--task", help=f"one of {', '.join(tasks.TASK_IDS)}")
+    which.add_argument("--all", action="store_true", help="every task")
+    p.add_argument("--episodes", type=int, default=30, help="number of seeds (default 30)")
+    p.add_argument("--first-seed", type=int, default=0, help="first demo seed (default 0)")
+    p.add_argument("--out", default=str(DEFAULT_ROOT), help="demo cache folder (default %(default)s)")
+    p.add_argument("--force", action="store_true", help="re-record cached demos")
+    args = p.parse_args(argv)
+    if args.episodes < 1:
+        p.error("--episodes must be >= 1")
+    names = list(tasks.TASK_IDS) if args.all else [args.task]
+    try:
+        [tasks.env_id(n) for n in names]
+    except ValueError as e:
+        p.error(str(e))
+    for name in names:
+        t0 = time.time()
+        ok, failures = collect(name, args.episodes, args.first_seed, args.out, args.force)
+        print(f"{name} success: {ok}/{args.episodes} ({time.time() - t0:.0f} s)")
+        for seed, why in failures.items():
+            print(f"  failed seed {seed}: {why}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
