@@ -138,6 +138,12 @@ class ActiveCameraEnv(BaseEnv):
         self.camera_mount = mount.build_kinematic(name="camera_mount")
 
     # -- episode initialisation -------------------------------------------------------------
+    def reset(self, seed=None, options=None):
+        """ManiSkill's reset; an int seed also seeds gymnasium's ``np_random`` (its env checker asks)."""
+        if isinstance(seed, int):
+            gym.Env.reset(self, seed=seed)
+        return super().reset(seed=seed, options=options)
+
     def _initialize_episode(self, env_idx: torch.Tensor, options: dict):
         """Reset the table, the robot (rest pose + noise), the camera and the phase; tasks extend it."""
         with torch.device(self.device):
@@ -281,6 +287,12 @@ class ActiveCameraEnv(BaseEnv):
     def compute_sparse_reward(self, obs, action, info) -> torch.Tensor:
         """The task reward r_task: 1 on success, else 0 (the paper's r_task in [0, 1])."""
         return info["success"].float()
+
+    def _get_obs_with_sensor_data(self, info: dict, apply_texture_transforms: bool = True) -> dict:
+        """ManiSkill's sensor observation with camera parameters copied (its intrinsics are a cached tensor)."""
+        obs = super()._get_obs_with_sensor_data(info, apply_texture_transforms)
+        obs["sensor_param"] = {cam: {k: v.clone() for k, v in par.items()} for cam, par in obs["sensor_param"].items()}
+        return obs
 
     def _get_obs_extra(self, info: dict) -> dict:
         """Proprioception every method sees: tool pose, gripper state, camera viewpoint, phase."""

@@ -19,6 +19,7 @@ from dataclasses import dataclass
 from enum import IntEnum
 from typing import TYPE_CHECKING
 
+import numpy as np
 import torch
 from mani_skill.agents.controllers.utils.kinematics import Kinematics
 from mani_skill.utils.geometry.rotation_conversions import matrix_to_quaternion, quaternion_multiply
@@ -29,6 +30,16 @@ if TYPE_CHECKING:
 
 ARM_DOF = 7
 """Panda arm joints (the two finger joints are driven by the gripper controller)."""
+
+
+IK_SEED_OFFSETS = (
+    [0, 0, 0, 0, 0, 0, 0],
+    [0, 0, 0, 0, 0, 0, math.pi / 2], [0, 0, 0, 0, 0, 0, -math.pi / 2],
+    [0, 0, 0, 0, math.pi / 2, 0, 0], [0, 0, 0, 0, -math.pi / 2, 0, 0],
+    [0.5, 0, 0, 0.5, 0, -0.5, 0], [-0.5, 0, 0, 0.5, 0, -0.5, 0],
+)
+"""Offsets from the rest pose (rad) of the extra CPU IK seeds, tried in order after the current joints
+(Pinocchio's solver ignores joint limits, so a local solution can fall outside them)."""
 
 
 class Status(IntEnum):
@@ -101,6 +112,8 @@ class Executor:
         self.kin = Kinematics(agent.urdf_path, agent.ee_link_name, self.robot, arm_idx)
         limits = self.robot.get_qlimits()[0, :ARM_DOF].to(env.device)
         self.q_low, self.q_high = limits[:, 0], limits[:, 1]
+        rest = agent.keyframes["rest"].qpos
+        self.extra_seeds = [rest + np.array(d + [0.0, 0.0]) for d in IK_SEED_OFFSETS]
 
     # -- inverse kinematics -----------------------------------------------------------------
     def to_base(self, pose: Pose) -> Pose:
@@ -129,13 +142,16 @@ class Executor:
         if self.kin.use_gpu_ik:
             return self._solve_ik_gpu(base, q0)
         q_out, ok = q0[:, :ARM_DOF].clone(), torch.zeros(len(q0), dtype=torch.bool, device=q0.device)
+        mask = self.kin.qmask.cpu().numpy()
         for i in range(len(q0)):
-            result, success, _ = self.kin.pmodel.compute_inverse_kinematics(
-                self.kin.end_link_idx, base[i].sp, initial_qpos=q0[i].cpu().numpy(),
-                active_qmask=self.kin.qmask.cpu().numpy(), max_iterations=self.cfg.ik_iterations)
-            q = self._wrap_into_limits(torch.as_tensor(result[:ARM_DOF], dtype=q0.dtype, device=q0.device))
-            if success and self._within_limits(q):
-                q_out[i], ok[i] = q, True
+            for seed in [q0[i].cpu().numpy(), *self.extra_seeds]:
+                result, success, _ = self.kin.pmodel.compute_inverse_kinematics(
+                    self.kin.end_link_idx, base[i].sp, initial_qpos=seed, active_qmask=mask,
+                    max_iterations=self.cfg.ik_iterations)
+                q = self._wrap_into_limits(torch.as_tensor(result[:ARM_DOF], dtype=q0.dtype, device=q0.device))
+                if success and self._within_limits(q):
+                    q_out[i], ok[i] = q, True
+                    break
         return q_out, ok
 
     def _wrap_into_limits(self, q: torch.Tensor) -> torch.Tensor:

@@ -41,13 +41,13 @@ from ota_skill.sim.poses import pose7, rotate, tool_quat, yaw_quat
 class OpenDrawerEnv(ActiveCameraEnv):
     """Open the bottom drawer of a chest whose top hides the handles from above."""
 
-    CHEST_HALF = (0.16, 0.20, 0.23)
+    CHEST_HALF = (0.16, 0.18, 0.23)
     """Chest body half sizes (m): depth along the drawer axis, width, height."""
     TOP_OVERHANG = 0.08
     """How far the top slab reaches past the drawer fronts (m)."""
     DRAWER_HEIGHTS = (0.115, 0.235, 0.355)
     """Centre heights of the bottom, middle and top drawer fronts above the table (m)."""
-    DRAWER_HALF = (0.13, 0.17, 0.052)
+    DRAWER_HALF = (0.13, 0.15, 0.052)
     """Drawer box half sizes (m): depth, width, height."""
     HANDLE_OFFSET = 0.04
     """Handle bar axis distance in front of the drawer face (m)."""
@@ -55,7 +55,7 @@ class OpenDrawerEnv(ActiveCameraEnv):
     """Radius and half length of the vertical bar handle (m)."""
     DRAWER_TRAVEL = 0.25
     """Prismatic joint range of each drawer (m)."""
-    SPAWN_XY = ((-0.12, 0.24), (-0.02, 0.30))
+    SPAWN_XY = ((-0.12, 0.34), (-0.02, 0.40))
     """(low, high) of the chest centre (x, y) (m)."""
     YAW_RANGE = (-math.pi / 8, math.pi / 8)
     """(low, high) of the chest yaw about z (rad), RLBench's base_rotation_bounds."""
@@ -100,7 +100,7 @@ class OpenDrawerEnv(ActiveCameraEnv):
                       (0.0, self.DRAWER_TRAVEL), friction=0.3, damping=2.0)
                  for name, z in zip(("bottom", "middle", "top"), self.DRAWER_HEIGHTS)]
         self.chest = build_articulated(self.scene, "chest", shell, links,
-                                       initial_pose=sapien.Pose(p=[0.05, 0.25, 0]))
+                                       initial_pose=sapien.Pose(p=[-0.07, 0.37, 0]))
         self.drawer_joint = self.chest.joints_map[f"drawer_{self.DRAWER}_joint"]
 
     # -- episode ------------------------------------------------------------------------------

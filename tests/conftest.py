@@ -1,0 +1,55 @@
+"""Shared fixtures: simulator environments are expensive (a first render costs seconds), so
+tests share them per session through ``make_env``; each test resets what it uses."""
+
+from __future__ import annotations
+
+import os
+
+import pytest
+import torch
+
+os.environ.setdefault("WANDB_MODE", "disabled")
+torch.set_num_threads(1)
+
+_ENVS: dict = {}
+
+
+@pytest.fixture(scope="session")
+def make_env():
+    """make_env(task, **kwargs) -> a cached environment (kwargs must be hashable)."""
+    import ota_skill.tasks as tasks
+
+    def _make(task: str, **kwargs):
+        key = (task, tuple(sorted(kwargs.items())))
+        if key not in _ENVS:
+            _ENVS[key] = tasks.make(task, **kwargs)
+        return _ENVS[key]
+
+    yield _make
+    for env in _ENVS.values():
+        env.close()
+    _ENVS.clear()
+
+
+def pytest_collection_modifyitems(config, items):
+    """Skip tests marked ``gpu`` where CUDA is unavailable."""
+    if torch.cuda.is_available():
+        return
+    skip = pytest.mark.skip(reason="needs a CUDA GPU")
+    for item in items:
+        if "gpu" in item.keywords:
+            item.add_marker(skip)
+
+
+def run_demo(env, seed: int):
+    """Run a task's scripted demo on env (num_envs=1); returns (success, info of the last step)."""
+    env.reset(seed=seed)
+    base = env.unwrapped
+    info = {}
+    for kf in base.demo_keyframes():
+        if base.observe_enabled:
+            env.step({"view": kf.view})
+        _, _, term, trunc, info = env.step({"pose": torch.cat([kf.pose, kf.gripper_open[:, None]], -1)})
+        if bool(info["fail"][0]):
+            break
+    return bool(info["success"][0]), info

@@ -1,0 +1,70 @@
+"""The executor: reachable targets are reached within 1 cm / 5 deg; unreachable ones are ik_failed."""
+
+import math
+
+import pytest
+import torch
+from mani_skill.utils.structs.pose import Pose
+
+from ota_skill.sim import Status
+from ota_skill.sim.executor import flip_about_tool_axis, rotation_error, slerp
+
+
+@pytest.fixture
+def env(make_env):
+    env = make_env("press_switch", render_backend="none", obs_mode="state_dict", camera_set="front")
+    env.reset(seed=0)
+    return env
+
+
+REST = [0.0, math.pi / 8, 0.0, -5 * math.pi / 8, 0.0, 3 * math.pi / 4, math.pi / 4]
+CONFIGS = {  # joint configurations within the limits; their tool poses are reachable by construction
+    "forward_high": [0.0, 0.3, 0.0, -1.6, 0.0, 1.9, math.pi / 4],
+    "left_turned": [0.5, 0.3, 0.2, -2.2, 0.1, 2.6, 0.2],
+    "tilted_back": [-0.3, 0.0, 0.0, -2.0, 0.0, 1.6, 1.2],
+}
+
+
+def _fk(env, q):
+    """Tool pose of a joint configuration (the arm is put back afterwards)."""
+    robot = env.unwrapped.agent.robot
+    q_now = robot.get_qpos().clone()
+    robot.set_qpos(torch.tensor([q + [0.04, 0.04]]))
+    pose = Pose.create(env.unwrapped.agent.tcp.pose.raw_pose.clone())
+    robot.set_qpos(q_now)
+    return pose
+
+
+@pytest.mark.parametrize("config", sorted(CONFIGS))
+def test_reachable_targets_are_reached_within_1cm_5deg(env, config):
+    target = _fk(env, CONFIGS[config])
+    status = env.unwrapped.executor.execute(target, torch.ones(1, dtype=torch.bool))
+    tcp = env.unwrapped.agent.tcp.pose
+    assert int(status[0]) == Status.REACHED
+    assert (tcp.p - target.p).norm() < 0.01
+    rot = min(rotation_error(tcp.q, target.q).item(), rotation_error(tcp.q, flip_about_tool_axis(target).q).item())
+    assert rot < math.radians(5)
+
+
+def test_out_of_reach_target_is_ik_failed_and_the_arm_stays(env):
+    qpos = env.unwrapped.agent.robot.get_qpos().clone()
+    _, _, term, _, info = env.step({"pose": torch.tensor([[0.45, 0.45, 0.8, 0, 1, 0, 0, 1]])})
+    assert int(info["execution_status"][0]) == Status.IK_FAILED
+    assert bool(info["fail"][0]) and bool(term[0])
+    assert torch.allclose(env.unwrapped.agent.robot.get_qpos()[:, :7], qpos[:, :7], atol=0.02)
+
+
+def test_gripper_closes_after_the_arm_arrives(env):
+    tcp = env.unwrapped.agent.tcp.pose.raw_pose
+    env.step({"pose": torch.cat([tcp, torch.zeros(1, 1)], -1)})
+    assert env.unwrapped.agent.robot.get_qpos()[0, -2:].sum() < 0.01
+    assert not bool(env.unwrapped.gripper_open[0])
+
+
+def test_slerp_endpoints_and_midpoint():
+    q0 = torch.tensor([[1.0, 0, 0, 0]])
+    q1 = torch.tensor([[math.cos(math.pi / 4), 0, 0, math.sin(math.pi / 4)]])  # 90 deg about z
+    assert torch.allclose(slerp(q0, q1, torch.zeros(1)), q0, atol=1e-6)
+    assert torch.allclose(slerp(q0, q1, torch.ones(1)), q1, atol=1e-6)
+    mid = slerp(q0, q1, torch.full((1,), 0.5))
+    assert math.isclose(rotation_error(q0, mid).item(), math.pi / 4, abs_tol=1e-5)
