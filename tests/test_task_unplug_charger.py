@@ -1,0 +1,107 @@
+"""OTA-UnplugCharger-v1: construction, seeding, the scripted demo, a do-nothing episode and the
+front camera's occlusion (it must never see the charger at reset)."""
+
+from __future__ import annotations
+
+import gymnasium as gym
+import pytest
+import torch
+
+import ota_skill.tasks  # noqa: F401  (registers the environments)
+from ota_skill.tasks.unplug_charger import UnplugChargerEnv
+
+ENV_ID = "OTA-UnplugCharger-v1"
+
+
+@pytest.fixture(scope="module")
+def env():
+    e = gym.make(ENV_ID, render_backend="none", obs_mode="state_dict")
+    yield e
+    e.close()
+
+
+def act(env, pose7: torch.Tensor, gripper_open: torch.Tensor):
+    """One observe step (camera unchanged) then one act step; returns the act step's info."""
+    base = env.unwrapped
+    env.step({"view": base.viewpoint})
+    return env.step({"pose": torch.cat([pose7, gripper_open[:, None]], -1)})[-1]
+
+
+def run_demo(env, seed: int) -> tuple[bool, dict]:
+    """The scripted demo as the demo recorder runs it; (success, info of the last act step)."""
+    env.reset(seed=seed)
+    info = {}
+    for kf in env.unwrapped.demo_keyframes():
+        env.step({"view": kf.view})
+        info = env.step({"pose": torch.cat([kf.pose, kf.gripper_open[:, None]], -1)})[-1]
+        if bool(info["fail"][0]):
+            return False, info
+    return bool(info["success"][0]), info
+
+
+def test_constructs_resets_steps(env):
+    obs, _ = env.reset(seed=0)
+    assert "charger_pose" in obs["extra"] and "panel_pose" in obs["extra"]
+    tcp = env.unwrapped.agent.tcp.pose
+    info = act(env, torch.cat([tcp.p, tcp.q], -1), torch.ones(1))
+    assert int(info["execution_status"][0]) == 0
+
+
+def test_same_seed_same_scene(env):
+    def scene(seed):
+        env.reset(seed=seed)
+        u = env.unwrapped
+        return torch.cat([u.panel.pose.raw_pose, u.charger.pose.raw_pose], -1)
+
+    assert torch.equal(scene(3), scene(3))
+    assert not torch.allclose(scene(3), scene(4))
+
+
+def test_spawn_within_ranges(env):
+    u = env.unwrapped
+    (xlo, ylo), (xhi, yhi) = UnplugChargerEnv.SPAWN_XY
+    ylo_yaw, yhi_yaw = UnplugChargerEnv.YAW_RANGE
+    for seed in range(5):
+        env.reset(seed=seed)
+        p, q = u.panel.pose.p[0], u.panel.pose.q[0]
+        yaw = 2 * torch.atan2(q[3], q[0])
+        assert xlo <= p[0] <= xhi and ylo <= p[1] <= yhi
+        assert ylo_yaw - 1e-5 <= yaw <= yhi_yaw + 1e-5
+
+
+def test_evaluate_shapes(env):
+    env.reset(seed=0)
+    ev = env.unwrapped.evaluate()
+    for key in ("success", "charger_in_socket"):
+        assert ev[key].shape == (1,) and ev[key].dtype == torch.bool
+    assert bool(ev["charger_in_socket"][0]) and not bool(ev["success"][0])
+
+
+@pytest.mark.parametrize("seed", [0, 1, 2])
+def test_scripted_demo_succeeds(env, seed):
+    ok, info = run_demo(env, seed)
+    assert ok, f"seed {seed}: status {info['execution_status'].tolist()}"
+    assert env.unwrapped.agent.is_grasping(env.unwrapped.charger).all()  # pulled by friction, not attached
+
+
+def test_do_nothing_does_not_succeed(env):
+    env.reset(seed=0)
+    tcp = env.unwrapped.agent.tcp.pose
+    for _ in range(2):
+        info = act(env, torch.cat([tcp.p, tcp.q], -1), torch.ones(1))
+    assert not bool(info["success"][0]) and not bool(info["fail"][0])
+
+
+@pytest.mark.slow
+def test_front_camera_never_sees_the_charger():
+    env = gym.make(ENV_ID, camera_set="front+overhead", render_backend="cpu")
+    try:
+        charger = env.unwrapped.charger.per_scene_id.item()
+        for seed in range(3):
+            obs, _ = env.reset(seed=seed)
+            seg = obs["sensor_data"]
+            assert seg["front"]["rgb"].shape == (1, 128, 128, 3)
+            assert int((seg["front"]["segmentation"] == charger).sum()) == 0
+            assert int((seg["overhead"]["segmentation"] == charger).sum()) > 0
+    finally:
+        env.close()
