@@ -79,7 +79,7 @@ def viewpoint_to_bins(view: torch.Tensor, current_phi: torch.Tensor, grid: Viewp
 
 
 def bins_to_viewpoint(bins: torch.Tensor, current_phi: torch.Tensor, grid: ViewpointGrid) -> torch.Tensor:
-    """Bins (N, 2) (theta, relative phi) -> world viewpoints (N, 2) rad: phi = current_phi + local, clipped to the grid."""
+    """Bins (N, 2) (theta, relative phi) -> world views (N, 2) rad: phi = current_phi + local, clipped."""
     local = grid.angles(bins[:, 0], bins[:, 1])
     world = torch.stack([local[:, 0], local[:, 1] + current_phi.to(local.dtype)], dim=-1)
     return grid.clip(world)

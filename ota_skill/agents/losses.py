@@ -23,7 +23,8 @@ PRIORITY_EPS = 1e-10
 def split_heads(head_q: torch.Tensor, head_bins: Sequence[int]) -> list[torch.Tensor]:
     """Packed head Qs (N, sum(bins)) -> one (N, bins_k) tensor per head."""
     if head_q.shape[-1] != sum(head_bins):
-        raise ValueError(f"head vector has {head_q.shape[-1]} entries, layout {tuple(head_bins)} needs {sum(head_bins)}")
+        raise ValueError(f"head vector has {head_q.shape[-1]} entries, layout {tuple(head_bins)} "
+                         f"needs {sum(head_bins)}")
     return list(torch.split(head_q, list(head_bins), dim=-1))
 
 

@@ -19,6 +19,7 @@ from pathlib import Path
 
 import numpy as np
 import torch
+from safetensors import safe_open
 from safetensors.torch import load_file, save_file
 
 from ota_skill.agents import losses
@@ -37,6 +38,8 @@ PROPRIO_QUAT = slice(6, 10)
 """Where the gripper quaternion sits in the proprio vector (aligned with the point cloud)."""
 TASK_REWARD = ReplayElement("reward", (), np.float32)
 """The shared task reward (success stored as 100), declared once for both layers."""
+SHAPE_FIELDS = ("name", "head_bins", "width", "voxel_size", "dense_feats")
+"""Config fields a checkpoint must match to load."""
 
 
 @dataclass(frozen=True)
@@ -96,7 +99,8 @@ class QAttentionLayer:
         """This layer's replay fields (voxels stored as float16); the shared `TASK_REWARD` is declared apart."""
         n, s = self.config.name, self.config.voxel_size
         grid = (VOXEL_CHANNELS, s, s, s)
-        return [ReplayElement(f"{n}_voxels", grid, np.float16), ReplayElement(f"{n}_proprio", (PROPRIO_DIM,), np.float32),
+        return [ReplayElement(f"{n}_voxels", grid, np.float16),
+                ReplayElement(f"{n}_proprio", (PROPRIO_DIM,), np.float32),
                 ReplayElement(f"{n}_voxel_index", (3,), np.int64),
                 ReplayElement(f"{n}_head_bins", (len(self.config.head_bins),), np.int64),
                 ReplayElement(f"{n}_aux_reward", (), np.float32),
@@ -104,18 +108,20 @@ class QAttentionLayer:
                 ReplayElement(f"{n}_next_proprio", (PROPRIO_DIM,), np.float32)]
 
     @torch.no_grad()
-    def act(self, voxels: torch.Tensor, proprio: torch.Tensor, deterministic: bool = True,
-            generator: torch.Generator | None = None) -> tuple[torch.Tensor, torch.Tensor]:
+    def act(self, voxels: torch.Tensor, proprio: torch.Tensor,
+            deterministic: bool = True) -> tuple[torch.Tensor, torch.Tensor]:
         """Voxel index (N, 3) and head bins (N, K) for voxels (N, 10, S, S, S) and proprio (N, 12)."""
         q_map, head_q = self.online(voxels.to(self.device, torch.float32), proprio.to(self.device, torch.float32))
         index, bins = losses.argmax_voxel(q_map), losses.argmax_heads(head_q, self.config.head_bins)
         if not deterministic:
-            noise = torch.randn(index.shape, generator=generator, device=index.device) * self.config.explore_std
+            noise = torch.randn(index.shape, device=index.device) * self.config.explore_std
             index = (index + noise.round().long()).clamp(0, self.config.voxel_size - 1)
         return index, bins
 
     def update(self, batch: Mapping[str, torch.Tensor]) -> dict[str, float]:
         """One double-DQN step on a replay batch; keeps `last_priorities` (N,) for the buffer; returns log scalars."""
+        if not self.training:
+            raise RuntimeError(f"layer {self.config.name!r} was built with training=False: it has no target net")
         c, n = self.config, self.config.name
 
         def get(key: str, dtype: torch.dtype = torch.float32) -> torch.Tensor:
@@ -148,10 +154,10 @@ class QAttentionLayer:
         self.last_priorities = losses.td_priorities(delta)
 
         names = ["total", "qreg", "bellman_translation", *(f"bellman_{h}" for h in c.head_names)]
-        values = [loss.detach(), qreg.mean(), *errors.detach().mean(0)]
+        values = [loss.detach(), qreg.detach().mean(), *errors.detach().mean(0)]
         logs = {f"losses/{n}/{k}": v for k, v in zip(names, torch.stack(values).tolist())}
         stats = torch.stack([q_map.detach().mean(), target.mean(), reward.mean()]).tolist()
-        logs.update({f"train/{n}/q_mean": stats[0], f"train/{n}/target_mean": stats[1], f"train/{n}/reward_mean": stats[2]})
+        logs.update({f"train/{n}/{k}": v for k, v in zip(("q_mean", "target_mean", "reward_mean"), stats)})
         return logs
 
     @torch.no_grad()
@@ -189,11 +195,21 @@ class QAttentionLayer:
         """Write `state_dict` as safetensors (config in the metadata), atomically."""
         tmp = f"{path}.tmp"
         tensors = {k: v.detach().contiguous().cpu() for k, v in self.state_dict().items()}
-        save_file(tensors, tmp, metadata={"config": json.dumps(asdict(self.config))})
-        os.replace(tmp, path)
+        try:
+            save_file(tensors, tmp, metadata={"config": json.dumps(asdict(self.config))})
+            os.replace(tmp, path)
+        finally:
+            if os.path.exists(tmp):
+                os.remove(tmp)
 
     def load(self, path: str | Path) -> None:
-        """Read a file written by `save`; tensors are copied onto this layer's device."""
+        """Read a file written by `save` for the same network shape onto this layer's device."""
+        with safe_open(str(path), framework="pt") as f:
+            saved = json.loads(f.metadata()["config"])
+        mine = json.loads(json.dumps(asdict(self.config)))
+        differ = {k: (saved.get(k), mine[k]) for k in SHAPE_FIELDS if saved.get(k) != mine[k]}
+        if differ:
+            raise ValueError(f"{path}: saved layer differs in network shape (saved, this): {differ}")
         self.load_state_dict(load_file(str(path)))
 
 
@@ -224,7 +240,7 @@ class LayerAgent(Agent):
         """Q-attention layers keep no per-episode state."""
 
     def frame(self, view: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
-        """Alignment centre (N, 3) and azimuth (N,) for current camera views (N, 2) (theta, phi), on the layer's device."""
+        """Alignment centre (N, 3) and azimuth (N,) for current camera views (N, 2), on the layer's device."""
         view = view.to(self.layer.device, torch.float32)
         centre = torch.tensor(self.centre, device=view.device).expand(view.shape[0], 3)
         return centre, view[:, 1] if self.align else torch.zeros_like(view[:, 1])
@@ -248,10 +264,7 @@ class LayerAgent(Agent):
 def aligned_inputs(points: torch.Tensor, rgb: torch.Tensor, valid: torch.Tensor, proprio: torch.Tensor,
                    bounds: torch.Tensor, centre: torch.Tensor, phi: torch.Tensor,
                    size: int = VOXEL_SIZE) -> tuple[torch.Tensor, torch.Tensor]:
-    """World points/proprio -> the aligned frame of a camera at azimuth phi (N,): voxels (N, 10, S^3), proprio (N, 12).
-
-    `bounds` (N, 6) are in the aligned frame; phi = 0 leaves the world frame unchanged (alignment off).
-    """
+    """World points/proprio at camera azimuth phi (N,) -> aligned voxels (N, 10, S, S, S) and proprio (N, 12)."""
     grid = voxelize(align_points(points, centre, phi), rgb, valid, bounds, size)
     pos, quat = align_pose(proprio[:, PROPRIO_POSITION], proprio[:, PROPRIO_QUAT], centre, phi)
     aligned = proprio.clone()

@@ -95,7 +95,7 @@ class PrioritizedReplayBuffer:
 
     def add(self, transition: Mapping[str, np.ndarray | torch.Tensor], terminal: np.ndarray | torch.Tensor,
             timeout: np.ndarray | torch.Tensor) -> np.ndarray:
-        """Store a batch of n transitions (every declared field with leading axis n) at max priority; return their slots."""
+        """Store n transitions (every declared field, leading axis n) at max priority; return their slots."""
         values = {**transition, "terminal": terminal, "timeout": timeout}
         missing = [e.name for e in self.elements if e.name not in values]
         if missing:

@@ -1,0 +1,130 @@
+"""Updates per second of one Q-attention layer (NBP: 16^3 Q-map + 218 head values) against its bare network cost.
+
+Run: python3 benchmarks/bench_agents.py [--widths 64 16] [--batches 128 16] [--iters 3] [--device cpu]
+For each (width, batch), on random replay contents (float16 voxels, as stored):
+  fwd+bwd    one forward + backward of the online net on float32 tensors already on the device;
+  net work   the network work of one update on such tensors: the online forward with grad, the online and
+             target forwards on the next observation, backward, gradient clipping, Adam step, soft update;
+  update     one full iteration: `PrioritizedReplayBuffer.sample` + `QAttentionLayer.update` (replay
+             sampling, dtype/device conversion, TD target and loss, priorities, logs);
+  sample+prep  `sample` and the float16 -> float32 / device conversion of the batch alone.
+Yardsticks: update / net work, and (net work + sample+prep) / net work, which a shared, loaded CPU
+disturbs less; budget < 1.30 (replay sampling and preprocessing add under 30%).
+"""
+
+from __future__ import annotations
+
+import argparse
+import time
+from collections.abc import Callable
+
+import numpy as np
+import torch
+
+from ota_skill.agents.nbp import NBPAgent, NBPConfig
+from ota_skill.agents.qattention import TASK_REWARD, QAttentionConfig, QAttentionLayer
+from ota_skill.agents.replay import PrioritizedReplayBuffer
+
+OVERHEAD_BUDGET = 1.30
+"""Allowed ratio of a full update iteration to its bare network work."""
+
+
+def filled_buffer(layer: QAttentionLayer, n: int, rng: np.random.Generator) -> PrioritizedReplayBuffer:
+    """A buffer holding n random transitions of this layer."""
+    specs = [TASK_REWARD, *layer.replay_elements()]
+    buffer = PrioritizedReplayBuffer(specs, capacity=n, rng=rng)
+    rows = {}
+    for e in specs:
+        if np.issubdtype(e.dtype, np.integer):
+            rows[e.name] = rng.integers(0, 2, size=(n, *e.shape))
+        else:
+            rows[e.name] = rng.random((n, *e.shape), dtype=np.float32)
+    buffer.add(rows, np.zeros(n, bool), np.zeros(n, bool))
+    return buffer
+
+
+def best_seconds(fns: dict[str, Callable[[], object]], iters: int, device: torch.device) -> dict[str, float]:
+    """Fastest wall time (s) of each fn over `iters` rounds, called in turn (a shared CPU only ever slows a call)."""
+    times: dict[str, list[float]] = {k: [] for k in fns}
+    for fn in fns.values():
+        fn()  # warm-up
+    for _ in range(iters):
+        for k, fn in fns.items():
+            if device.type == "cuda":
+                torch.cuda.synchronize()
+            start = time.perf_counter()
+            fn()
+            if device.type == "cuda":
+                torch.cuda.synchronize()
+            times[k].append(time.perf_counter() - start)
+    return {k: min(v) for k, v in times.items()}
+
+
+def bench(width: int, batch: int, iters: int, device: torch.device) -> dict[str, float]:
+    """Times (s) of fwd+bwd, net work and update for one layer configuration."""
+    agent = NBPAgent(NBPConfig(layer=QAttentionConfig(width=width)))
+    agent.build(training=True, device=device)
+    layer = agent.layer
+    buffer = filled_buffer(layer, 2 * batch, np.random.default_rng(0))
+    sample = buffer.sample(batch)
+    n = layer.config.name
+    vox = sample[f"{n}_voxels"].to(device, torch.float32)
+    prop = sample[f"{n}_proprio"].to(device)
+    next_vox = sample[f"{n}_next_voxels"].to(device, torch.float32)
+    next_prop = sample[f"{n}_next_proprio"].to(device)
+
+    def fwd_bwd() -> None:
+        q_map, head = layer.online(vox, prop)
+        layer.optimizer.zero_grad(set_to_none=True)
+        (q_map.mean() + head.mean()).backward()
+
+    def net_work() -> None:
+        q_map, head = layer.online(vox, prop)
+        with torch.no_grad():
+            layer.online(next_vox, next_prop)
+            layer.target(next_vox, next_prop)
+        layer.optimizer.zero_grad(set_to_none=True)
+        (q_map.mean() + head.mean()).backward()
+        torch.nn.utils.clip_grad_value_(layer.online.parameters(), layer.config.grad_clip)
+        layer.optimizer.step()
+        layer.soft_update()
+
+    def update() -> None:
+        batch_ = buffer.sample(batch)
+        agent.update(0, batch_)
+        buffer.update_priorities(batch_["indices"], agent.priorities)
+
+    def sample_prep() -> None:
+        for v in buffer.sample(batch).values():
+            v.to(device, torch.float32 if v.is_floating_point() else v.dtype)
+
+    return best_seconds({"fwd_bwd": fwd_bwd, "net": net_work, "update": update, "prep": sample_prep}, iters, device)
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--widths", type=int, nargs="+", default=[64, 16], help="U-Net widths (kernels)")
+    parser.add_argument("--batches", type=int, nargs="+", default=[128, 16], help="batch sizes")
+    parser.add_argument("--iters", type=int, default=3, help="timed rounds after a warm-up; fastest kept")
+    parser.add_argument("--device", default="cuda" if torch.cuda.is_available() else "cpu", help="torch device")
+    args = parser.parse_args()
+    device = torch.device(args.device)
+    torch.manual_seed(0)
+    name = torch.cuda.get_device_name(device) if device.type == "cuda" else f"cpu x{torch.get_num_threads()} threads"
+    print(f"device: {name}, torch {torch.__version__}, fastest of {args.iters} interleaved rounds")
+    print(f"{'width':>5} {'batch':>5} {'fwd+bwd s':>10} {'net work s':>10} {'update s':>9} {'updates/s':>9} "
+          f"{'sample+prep s':>13} {'upd/fwdbwd':>10} {'upd/net':>8} {'(net+prep)/net':>14}  budget")
+    worst = 0.0
+    for width in args.widths:
+        for batch in args.batches:
+            t = bench(width, batch, args.iters, device)
+            ratio, prep_ratio = t["update"] / t["net"], (t["net"] + t["prep"]) / t["net"]
+            worst = max(worst, ratio)
+            print(f"{width:>5} {batch:>5} {t['fwd_bwd']:>10.4f} {t['net']:>10.4f} {t['update']:>9.4f} "
+                  f"{1 / t['update']:>9.2f} {t['prep']:>13.4f} {t['update'] / t['fwd_bwd']:>10.2f} {ratio:>8.2f} "
+                  f"{prep_ratio:>14.3f}  {'ok' if max(ratio, prep_ratio) < OVERHEAD_BUDGET else 'OVER'}", flush=True)
+    print(f"worst update / net work: {worst:.2f} (budget {OVERHEAD_BUDGET})")
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,254 @@
+"""Known-answer tests of the Q-attention agents: heads, discretisation round trips, TD target, PER, checkpoints."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+import torch
+from safetensors import safe_open
+from scipy.spatial.transform import Rotation
+
+from ota_skill.agents import losses
+from ota_skill.agents.discretise import (
+    bins_to_viewpoint,
+    discrete_euler_to_quaternion,
+    normalise_viewpoint,
+    quaternion_to_discrete_euler,
+    viewpoint_to_bins,
+)
+from ota_skill.agents.nbp import NBPAgent, NBPConfig
+from ota_skill.agents.nbv import NBVAgent, NBVConfig
+from ota_skill.agents.qattention import TASK_REWARD, QAttentionConfig, QAttentionLayer, aligned_inputs
+from ota_skill.agents.replay import PrioritizedReplayBuffer, ReplayElement
+from ota_skill.sim.viewpoints import PAPER_GRID
+
+SCENE_BOUNDS = (-0.5, -0.5, -0.15, 0.5, 0.5, 0.85)
+SMALL = QAttentionConfig(width=16)
+
+
+def make_nbv(align: bool = True) -> NBVAgent:
+    agent = NBVAgent(NBVConfig(scene_bounds=SCENE_BOUNDS, align=align, layer=SMALL))
+    agent.build(training=True)
+    return agent
+
+
+def make_nbp(align: bool = True) -> NBPAgent:
+    agent = NBPAgent(NBPConfig(align=align, layer=SMALL))
+    agent.build(training=True)
+    return agent
+
+
+def views(n: int, gen: torch.Generator) -> torch.Tensor:
+    """Random on-grid world viewpoints (n, 2)."""
+    t = torch.randint(0, PAPER_GRID.num_theta, (n,), generator=gen)
+    p = torch.randint(0, PAPER_GRID.num_phi, (n,), generator=gen)
+    return PAPER_GRID.angles(t, p)
+
+
+def observation(n: int, gen: torch.Generator) -> dict[str, torch.Tensor]:
+    """A random batched observation as the trainer passes it to NBV / NBP."""
+    quat = torch.nn.functional.normalize(torch.randn(n, 4, generator=gen), dim=-1)
+    proprio = torch.cat([torch.rand(n, 3, generator=gen), torch.rand(n, 3, generator=gen) - 0.5, quat,
+                         torch.rand(n, 2, generator=gen)], dim=-1)
+    return {"points": torch.rand(n, 400, 3, generator=gen) - 0.5,
+            "rgb": torch.randint(0, 256, (n, 400, 3), generator=gen),
+            "valid": torch.ones(n, 400, dtype=torch.bool), "proprio": proprio, "view": views(n, gen),
+            "roi": torch.rand(n, 3, generator=gen) * 0.4 - 0.2}
+
+
+def test_heads_shapes_at_width_16():
+    gen = torch.Generator().manual_seed(0)
+    obs = observation(3, gen)
+    nbv, nbp = make_nbv(), make_nbp()
+    assert nbv.layer_config.head_bins == (11, 55) and nbp.layer_config.head_bins == (72, 72, 72, 2)
+    for agent, action_dim, heads in ((nbv, 2, 2), (nbp, 8, 4)):
+        rows = agent.act(obs)
+        q_map, head_q = agent.layer.online(rows.replay_elements[f"{agent.layer_config.name}_voxels"].float(),
+                                           rows.replay_elements[f"{agent.layer_config.name}_proprio"])
+        assert q_map.shape == (3, 16, 16, 16) and head_q.shape == (3, sum(agent.layer_config.head_bins))
+        assert rows.action.shape == (3, action_dim)
+        assert rows.replay_elements[f"{agent.layer_config.name}_head_bins"].shape == (3, heads)
+    PAPER_GRID.validate(nbv.act(obs).action)
+
+
+@pytest.mark.parametrize("align", [True, False])
+def test_nbv_roi_and_viewpoint_round_trip(align: bool):
+    gen = torch.Generator().manual_seed(1)
+    nbv, n = make_nbv(align), 64
+    view = views(n, gen)
+    index = torch.randint(0, 16, (n, 3), generator=gen)
+    phi_now = torch.round((torch.rad2deg(view[:, 1]) + 135) / 5).long() if align else torch.full((n,), 27)
+    phi_bins = torch.stack([torch.randint(max(0, 27 - int(k)), min(55, 82 - int(k)), (1,), generator=gen)[0]
+                            for k in phi_now])
+    bins = torch.stack([torch.randint(0, 11, (n,), generator=gen), phi_bins], dim=-1)
+    roi, goal = nbv.decode(index, bins, view)
+    PAPER_GRID.validate(goal)
+    back_index, back_bins = nbv.encode(roi, goal, view)
+    assert torch.equal(back_index, index) and torch.equal(back_bins, bins)
+
+
+def test_alignment_known_case():
+    nbv = make_nbv()
+    view = torch.tensor([[math.radians(30), math.radians(90)]])
+    roi, goal = nbv.decode(torch.tensor([[15, 8, 0]]), torch.tensor([[0, 27 + 6]]), view)
+    # Aligned +x (voxel 15 of the 1 m grid: x = 0.46875) is world +y when the camera sits at phi = 90 deg.
+    assert torch.allclose(roi, torch.tensor([[-0.03125, 0.46875, -0.15 + 0.03125]]), atol=1e-5)
+    assert torch.allclose(goal, torch.tensor([[math.radians(10), math.radians(120)]]), atol=1e-6)
+    proprio = torch.tensor([[1.0, 0.04, 0.04, 0.0, 0.3, 0.1, 1.0, 0.0, 0.0, 0.0, 0.4, 0.5]])
+    point = torch.tensor([[[0.05, 0.3, 0.12]]])
+    voxels, aligned = aligned_inputs(point, torch.zeros(1, 1, 3), torch.ones(1, 1, dtype=torch.bool), proprio,
+                                     nbv.bounds(1), torch.zeros(1, 3), view[:, 1])
+    assert torch.allclose(aligned[0, 3:6], torch.tensor([0.3, 0.0, 0.1]), atol=1e-6)  # world +y -> aligned +x
+    c = math.sqrt(0.5)
+    assert torch.allclose(aligned[0, 6:10], torch.tensor([c, 0.0, 0.0, -c]), atol=1e-6)  # Rz(-90 deg)
+    assert voxels[0, 9].nonzero().tolist() == [[12, 7, 4]]  # aligned (0.3, -0.05, 0.12): (0.8, 0.45, 0.27) * 16
+
+
+@pytest.mark.parametrize("align", [True, False])
+def test_nbp_pose_round_trip(align: bool):
+    gen = torch.Generator().manual_seed(2)
+    nbp, n = make_nbp(align), 64
+    view, roi = views(n, gen), torch.rand(n, 3, generator=gen) - 0.5
+    index = torch.randint(0, 16, (n, 3), generator=gen)
+    rot = torch.stack([torch.randint(0, 72, (n,), generator=gen), torch.randint(19, 54, (n,), generator=gen),
+                       torch.randint(0, 72, (n,), generator=gen)], dim=-1)
+    bins = torch.cat([rot, torch.randint(0, 2, (n, 1), generator=gen)], dim=-1)
+    action = nbp.decode(index, bins, roi, view)
+    assert action.shape == (n, 8) and (action[:, 3] >= 0).all()
+    assert torch.allclose(action[:, 3:7].norm(dim=-1), torch.ones(n), atol=1e-5)
+    back_index, back_bins = nbp.encode(action, roi, view)
+    assert torch.equal(back_index, index) and torch.equal(back_bins, bins)
+
+
+def test_rotation_bins_match_released_convention():
+    gen = torch.Generator().manual_seed(3)
+    quat = torch.nn.functional.normalize(torch.randn(200, 4, generator=gen), dim=-1)
+    euler = Rotation.from_quat(quat[:, [1, 2, 3, 0]].numpy()).as_euler("xyz", degrees=True)
+    keep = np.abs(euler[:, 1]) < 80
+    expected = np.round((euler + 180) / 5).astype(int) % 72
+    bins = quaternion_to_discrete_euler(quat)
+    assert np.array_equal(bins.numpy()[keep], expected[keep])
+    assert torch.equal(bins, quaternion_to_discrete_euler(-quat))
+    almost = Rotation.from_euler("xyz", [179.0, 0, 0], degrees=True).as_quat()[[3, 0, 1, 2]]
+    wrapped = torch.tensor([[0, 36, 36]])  # x = 179 deg -> bin 72 -> wraps to bin 0 (-180 deg)
+    assert torch.equal(quaternion_to_discrete_euler(torch.from_numpy(almost[None])), wrapped)
+    assert torch.equal(quaternion_to_discrete_euler(discrete_euler_to_quaternion(wrapped)), wrapped)
+
+
+def test_viewpoint_bins_are_relative_and_clipped():
+    current = torch.tensor([math.radians(100.0)])
+    bins = viewpoint_to_bins(torch.tensor([[math.radians(20.0), math.radians(-40.0)]]), current, PAPER_GRID)
+    assert bins.tolist() == [[2, 0]]  # -140 deg relative is clamped to the grid's -135
+    world = bins_to_viewpoint(torch.tensor([[2, 54]]), current, PAPER_GRID)
+    assert torch.allclose(world, torch.deg2rad(torch.tensor([[20.0, 135.0]])))  # 100 + 135 clipped to 135
+    assert torch.allclose(normalise_viewpoint(world, PAPER_GRID), torch.tensor([[0.2, 1.0]]))
+
+
+def test_bellman_target_hand_made():
+    q_online = torch.zeros(2, 2, 2, 2)
+    q_online[0, 1, 0, 1], q_online[1, 0, 1, 1] = 5.0, 5.0
+    q_target = torch.arange(16.0).reshape(2, 2, 2, 2) / 4.0  # sample 0 at (1,0,1): 5/4; sample 1 at (0,1,1): 11/4
+    head_bins = (2, 3)
+    h_online = torch.tensor([[0.0, 1.0, 0.0, 0.0, 9.0], [1.0, 0.0, 9.0, 0.0, 0.0]])
+    h_target = torch.tensor([[7.0, 4.0, 1.0, 1.0, 0.5], [3.0, 0.0, 2.0, 8.0, 8.0]])
+    v = losses.double_q_next_value(q_online, h_online, q_target, h_target, head_bins)
+    assert torch.allclose(v, torch.tensor([(1.25 + 4.0 + 0.5) / 3, (2.75 + 3.0 + 2.0) / 3]))
+    target = losses.bellman_target(torch.tensor([0.5, -9.0]), torch.tensor([0.0, 0.0]), v, gamma=0.9)
+    assert torch.allclose(target, torch.tensor([0.5 + 0.9 * 5.75 / 3, 0.0]))  # the second is clamped at 0
+    assert losses.bellman_target(torch.tensor([1.0]), torch.tensor([1.0]), torch.tensor([7.0]), 0.9).item() == 1.0
+    chosen = losses.chosen_q(q_target, h_target, torch.tensor([[0, 0, 0], [1, 1, 1]]), torch.tensor([[0, 2], [1, 0]]),
+                             head_bins)
+    assert chosen.tolist() == [[0.0, 7.0, 0.5], [3.75, 0.0, 2.0]]
+    errors = losses.td_errors(chosen, torch.tensor([0.5, 2.0]))
+    assert torch.allclose(errors, torch.tensor([[0.125, 6.0, 0.0], [1.25, 1.5, 0.0]]))
+    prio = losses.td_priorities(errors.mean(-1))
+    assert torch.allclose(prio, torch.tensor([1.0, math.sqrt(2.75 / 6.125)]), atol=1e-6)
+
+
+def elements() -> list[ReplayElement]:
+    return [ReplayElement("x", (2,), np.float32), ReplayElement("k", (), np.int64)]
+
+
+def fill(buffer: PrioritizedReplayBuffer, n: int) -> np.ndarray:
+    return buffer.add({"x": np.zeros((n, 2)), "k": np.arange(n)}, np.zeros(n, bool), np.zeros(n, bool))
+
+
+def test_per_sampling_is_proportional_to_priority():
+    buffer = PrioritizedReplayBuffer(elements(), capacity=8, alpha=0.5, beta=1.0, rng=np.random.default_rng(0))
+    fill(buffer, 8)
+    buffer.update_priorities(np.arange(8), np.arange(1, 9) ** 2)  # stored p^alpha = 1..8
+    counts = np.zeros(8)
+    for _ in range(300):
+        batch = buffer.sample(64)
+        counts += np.bincount(batch["k"].numpy(), minlength=8)
+    expected = np.arange(1, 9) / 36
+    assert np.abs(counts / counts.sum() - expected).max() < 0.01  # uniform (0.125) misses by up to 0.097
+    probs = batch["probabilities"].numpy()
+    assert np.allclose(probs, (batch["k"].numpy() + 1) / 36)
+    w = 1 / np.sqrt(probs)
+    assert np.allclose(batch["weights"].numpy(), w / w.max(), atol=1e-5)
+
+
+def test_new_transitions_get_max_priority_and_flags_stay_apart():
+    buffer = PrioritizedReplayBuffer(elements(), capacity=4, alpha=1.0, rng=np.random.default_rng(0))
+    assert np.allclose(buffer.tree.get(fill(buffer, 3)), 1.0)
+    buffer.update_priorities(np.array([0, 1]), np.array([5.0, 0.2]))
+    slots = buffer.add({"x": np.ones((2, 2)), "k": np.array([7, 8])}, np.array([True, False]), np.array([False, True]))
+    assert slots.tolist() == [3, 0] and len(buffer) == 4  # wrapped onto slot 0
+    assert np.allclose(buffer.tree.get(np.arange(4)), [5.0, 0.2, 1.0, 5.0])
+    assert buffer.storage["terminal"][3] and not buffer.storage["timeout"][3]
+    assert buffer.storage["timeout"][0] and not buffer.storage["terminal"][0]
+    with pytest.raises(ValueError):
+        PrioritizedReplayBuffer([ReplayElement("terminal", (), np.bool_)], capacity=2)
+
+
+def layer_batch(layer: QAttentionLayer, n: int, gen: torch.Generator) -> dict[str, torch.Tensor]:
+    """A PER sample of random transitions for one layer."""
+    specs = [TASK_REWARD, *layer.replay_elements()]
+    buffer = PrioritizedReplayBuffer(specs, capacity=16, rng=np.random.default_rng(0))
+    rows = {}
+    for e in specs:
+        if np.issubdtype(e.dtype, np.integer):
+            high = 16 if e.name.endswith("voxel_index") else min(layer.config.head_bins)
+            rows[e.name] = torch.randint(0, high, (n, *e.shape), generator=gen)
+        else:
+            rows[e.name] = torch.rand(n, *e.shape, generator=gen)
+    buffer.add(rows, torch.zeros(n, dtype=torch.bool), torch.zeros(n, dtype=torch.bool))
+    return buffer.sample(n)
+
+
+def test_update_changes_weights_and_returns_finite_losses():
+    gen = torch.Generator().manual_seed(4)
+    nbp = make_nbp()
+    batch = layer_batch(nbp.layer, 4, gen)
+    before = [p.detach().clone() for p in nbp.layer.online.parameters()]
+    target_before = [p.detach().clone() for p in nbp.layer.target.parameters()]
+    logs = nbp.update(0, batch)
+    assert all(k.startswith(("losses/nbp/", "train/nbp/")) for k in logs) and "losses/nbp/bellman_gripper" in logs
+    assert all(math.isfinite(v) for v in logs.values())
+    assert any(not torch.equal(a, b) for a, b in zip(before, nbp.layer.online.parameters()))
+    assert any(not torch.equal(a, b) for a, b in zip(target_before, nbp.layer.target.parameters()))
+    assert nbp.priorities.shape == (4,) and nbp.priorities.max().item() == pytest.approx(1.0)
+
+
+def test_save_load_round_trip_via_safetensors(tmp_path):
+    gen = torch.Generator().manual_seed(5)
+    nbv = make_nbv()
+    nbv.update(0, layer_batch(nbv.layer, 2, gen))
+    path = tmp_path / "nbv.safetensors"
+    nbv.save(path)
+    with safe_open(str(path), framework="pt") as f:
+        assert '"width": 16' in f.metadata()["config"]
+        assert any(k.startswith("adam.") for k in f.keys()) and any(k.startswith("target.") for k in f.keys())
+    other = make_nbv()
+    other.load(path)
+    mine, theirs = nbv.layer.state_dict(), other.layer.state_dict()
+    assert mine.keys() == theirs.keys() and all(torch.equal(mine[k], theirs[k]) for k in mine)
+    obs = observation(2, gen)
+    assert torch.equal(nbv.act(obs).action, other.act(obs).action)
+    narrow = NBVAgent(NBVConfig(scene_bounds=SCENE_BOUNDS, layer=QAttentionConfig(width=8)))
+    narrow.build(training=False)
+    with pytest.raises(ValueError, match="width"):
+        narrow.load(path)
