@@ -43,7 +43,7 @@ class OpenDrawerEnv(ActiveCameraEnv):
 
     CHEST_HALF = (0.16, 0.18, 0.23)
     """Chest body half sizes (m): depth along the drawer axis, width, height."""
-    TOP_OVERHANG = 0.08
+    TOP_OVERHANG = 0.18
     """How far the top slab reaches past the drawer fronts (m)."""
     DRAWER_HEIGHTS = (0.115, 0.235, 0.355)
     """Centre heights of the bottom, middle and top drawer fronts above the table (m)."""

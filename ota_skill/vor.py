@@ -1,0 +1,114 @@
+"""``python -m ota_skill.vor --task <name> | --all``: the paper's Viewpoint Occlusion Rate.
+
+VOR of a viewpoint (paper Eq. 7) = (1/L) sum_l sum_k E^{l,k}: the ROI occupancy entropy at
+the k-th acting keyframe of demo l, seen from that viewpoint after the viewpoint stage. The
+ROI is the 0.25 m cube around the gripper's next target (the authors' ``roi_size``); the
+entropy comes from a fresh ray-cast occupancy grid of the one view (``OccupancyConfig``:
+2 cm voxels over the 1 m scene; pixel stride 2 and 64 samples per ray here, for speed). Each
+camera's VOR is normalised by the demo viewpoint's ("demo" row = 1). The stored demo states
+are re-rendered from every camera, so this needs the demos of ``python -m ota_skill.demos``.
+Writes ``<out>/vor.csv`` and the bar chart ``<out>/vor.png`` (the paper's Fig. 4).
+"""
+
+from __future__ import annotations
+
+import argparse
+import io
+import sys
+from pathlib import Path
+
+import pandas as pd
+import torch
+
+from ota_skill import tasks
+from ota_skill.demos.__main__ import collect
+from ota_skill.demos.storage import DEFAULT_ROOT, DemoStore, task_version
+from ota_skill.leaderboard import atomic_write
+from ota_skill.vision import OccupancyConfig, ray_occupancy, roi_entropy
+
+FIXED = ("front", "overhead", "wrist")
+"""The RLBench default cameras compared with the demo viewpoint."""
+VOR_OCCUPANCY = OccupancyConfig(stride=2, samples=64)
+"""Occupancy settings of the VOR measurement."""
+ROI_SIZE = 0.25
+"""Edge of the ROI cube around the gripper target (m), as the authors' roi_size."""
+
+
+def keyframe_entropies(task: str, demos: int, root=DEFAULT_ROOT) -> pd.DataFrame:
+    """ROI entropy per (demo seed, keyframe, camera) for the first `demos` successful demo seeds."""
+    collect(task, demos, root=root, quiet=True)
+    store = DemoStore(task, task_version(tasks.env_class(task)), root)
+    seeds = store.successes()[:demos]
+    env = tasks.make(task, camera_set="front+overhead+wrist+active", render_backend="cpu")
+    base = env.unwrapped
+    bounds = torch.tensor(base.SCENE_BOUNDS) + torch.tensor(base.grid.centre).repeat(2)
+    rows = []
+    for seed in seeds:
+        ep = store.read(seed)
+        env.reset(seed=seed)
+        acting = [f for f in ep.frames if f.keyframe and f.stage == 1]
+        for frame in acting:
+            base.set_state(torch.as_tensor(frame.state)[None])
+            obs = base.get_obs()
+            target = torch.as_tensor(ep.pose_actions[frame.waypoint][:3])[None]
+            for cam, name in [*((c, c) for c in FIXED), ("active", "demo")]:
+                data, par = obs["sensor_data"][cam], obs["sensor_param"][cam]
+                grid = ray_occupancy(data["depth"], par["intrinsic_cv"], par["extrinsic_cv"], bounds, VOR_OCCUPANCY)
+                rows.append(dict(task=task, seed=seed, keyframe=frame.waypoint, camera=name,
+                                 entropy=float(roi_entropy(grid, bounds, target, ROI_SIZE)[0])))
+    env.close()
+    return pd.DataFrame(rows)
+
+
+def vor_table(entropies: pd.DataFrame) -> pd.DataFrame:
+    """VOR per (task, camera) = mean over demos of the summed keyframe entropies, and normalised by 'demo'."""
+    per_demo = entropies.groupby(["task", "camera", "seed"])["entropy"].sum()
+    vor = per_demo.groupby(["task", "camera"]).mean().rename("vor").reset_index()
+    demo = vor[vor.camera == "demo"].set_index("task")["vor"]
+    vor["normalised"] = vor["vor"] / vor["task"].map(demo)
+    vor["demos"] = entropies.groupby("task")["seed"].nunique().reindex(vor["task"]).to_numpy()
+    return vor
+
+
+def plot(vor: pd.DataFrame, path: Path) -> None:
+    """Grouped bars of normalised VOR per task and camera, written atomically."""
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    table = vor.pivot(index="task", columns="camera", values="normalised")[[*FIXED, "demo"]]
+    ax = table.plot.bar(figsize=(9, 3.5), width=0.8)
+    ax.axhline(1.0, color="k", lw=0.8, ls="--")
+    ax.set_ylabel("normalised VOR")
+    ax.set_title("Viewpoint occlusion rate, normalised by the demo viewpoint")
+    plt.tight_layout()
+    buf = io.BytesIO()
+    plt.savefig(buf, format="png", dpi=120)
+    plt.close()
+    atomic_write(path, lambda f: f.write(buf.getvalue()))
+
+
+def main(argv=None) -> int:
+    p = argparse.ArgumentParser(prog="python -m ota_skill.vor", description=__doc__.splitlines()[0])
+    which = p.add_mutually_exclusive_group(required=True)
+    which.add_argument("--task")
+    which.add_argument("--all", action="store_true")
+    p.add_argument("--demos", type=int, default=30, help="demonstrations per task (paper: 100; default 30)")
+    p.add_argument("--demo-dir", default=str(DEFAULT_ROOT))
+    p.add_argument("--out", default="tasks/vor", help="folder for vor.csv and vor.png")
+    args = p.parse_args(argv)
+    names = list(tasks.TASK_IDS) if args.all else [args.task]
+    try:
+        [tasks.env_id(n) for n in names]
+    except ValueError as e:
+        p.error(str(e))
+    vor = vor_table(pd.concat([keyframe_entropies(n, args.demos, args.demo_dir) for n in names]))
+    out = Path(args.out)
+    atomic_write(out / "vor.csv", lambda f: f.write(vor.to_csv(index=False).encode()))
+    plot(vor, out / "vor.png")
+    print(vor.pivot(index="task", columns="camera", values="normalised")[[*FIXED, "demo"]].round(3).to_string())
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,104 @@
+"""Scripted demos: both foundation tasks succeed, storage round-trips atomically, the CLI reports k/N."""
+
+import h5py
+import numpy as np
+import pytest
+import torch
+
+from ota_skill.demos import DemoStore, record_episode
+from ota_skill.demos.__main__ import main as demos_main
+from ota_skill.demos.record import STAGES, sweep
+
+from .conftest import run_demo
+
+TASKS = ["open_drawer", "press_switch"]
+
+
+@pytest.mark.parametrize("task", TASKS)
+@pytest.mark.parametrize("seed", [0, 11])
+def test_scripted_demo_succeeds(make_env, task, seed):
+    env = make_env(task, render_backend="none", obs_mode="state_dict")
+    success, info = run_demo(env, seed)
+    assert success, f"{task} seed {seed}: status {info['execution_status'].tolist()}"
+
+
+@pytest.mark.parametrize("task", TASKS)
+def test_doing_nothing_does_not_succeed(make_env, task):
+    env = make_env(task, render_backend="none", obs_mode="state_dict")
+    env.reset(seed=0)
+    tcp = env.unwrapped.agent.tcp.pose.raw_pose
+    for _ in range(2):
+        env.step({"view": env.unwrapped.viewpoint})
+        _, _, _, _, info = env.step({"pose": torch.cat([tcp, torch.ones(1, 1)], -1)})
+    assert not bool(info["success"][0])
+
+
+def test_sweep_moves_at_most_one_step_and_excludes_the_goal():
+    start, goal = torch.tensor([[0.6, 0.0]]), torch.tensor([[0.7, -1.0]])
+    views = sweep(start, goal, step=0.1)
+    assert len(views) == 9
+    path = torch.cat([start, *views, goal])
+    assert (path[1:] - path[:-1]).abs().max() <= 0.1 + 1e-6
+
+
+@pytest.fixture(scope="module")
+def recorded(make_env):
+    env = make_env("press_switch", render_backend="cpu")
+    return record_episode(env, "press_switch", seed=4)
+
+
+def test_recorded_demo_has_sweeps_and_keyframes(recorded):
+    ep = recorded
+    assert ep.success and ep.failure == ""
+    stages = [STAGES[f.stage] for f in ep.frames]
+    assert stages[0] == "initial" and stages.count("waypoint") == len(ep.waypoint_names) == 3
+    keyframes = [f for f in ep.frames if f.keyframe]
+    assert len(keyframes) == 2 * len(ep.waypoint_names)  # end of each viewpoint and waypoint stage
+    assert ep.frames[1].rgb.shape == (128, 128, 3) and ep.frames[1].depth.shape == (128, 128, 1)
+    assert len(ep.view_actions) == len(ep.pose_actions) == 3
+
+
+def test_storage_round_trip_and_no_partial_files(recorded, tmp_path):
+    store = DemoStore("press_switch", "test", tmp_path)
+    path = store.write(recorded)
+    assert [p.name for p in path.parent.iterdir()] == [path.name]  # no temp file left behind
+    back = store.read(recorded.seed)
+    assert back.success and len(back.frames) == len(recorded.frames)
+    np.testing.assert_array_equal(back.frames[3].rgb, recorded.frames[3].rgb)
+    np.testing.assert_allclose(back.frames[-1].state, recorded.frames[-1].state)
+    assert store.successes() == [recorded.seed]
+
+
+def test_failed_demo_is_stored_as_failure_without_frames(recorded, tmp_path):
+    from dataclasses import replace
+    store = DemoStore("press_switch", "test", tmp_path)
+    store.write(replace(recorded, seed=99, success=False, failure="waypoint 0: execution status 1"))
+    with h5py.File(store.path(99)) as f:
+        assert not f.attrs["success"] and "rgb" not in f
+    assert store.successes() == []
+
+
+def test_write_killed_midway_leaves_no_file(recorded, tmp_path, monkeypatch):
+    store = DemoStore("press_switch", "test", tmp_path)
+
+    def boom(*a, **k):
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr("ota_skill.demos.storage.os.replace", boom)
+    with pytest.raises(KeyboardInterrupt):
+        store.write(recorded)
+    assert not store.has(recorded.seed) and list(store.dir.iterdir()) == []
+
+
+def test_cli_prints_success_count_and_reuses_the_cache(tmp_path, capsys):
+    assert demos_main(["--task", "press_switch", "--episodes", "1", "--first-seed", "5", "--out", str(tmp_path)]) == 0
+    out = capsys.readouterr().out
+    assert "press_switch success: 1/1" in out and "recorded" in out
+    demos_main(["--task", "press_switch", "--episodes", "1", "--first-seed", "5", "--out", str(tmp_path)])
+    assert "cached" in capsys.readouterr().out
+
+
+def test_cli_rejects_an_unknown_task(capsys):
+    with pytest.raises(SystemExit):
+        demos_main(["--task", "stack_blocks"])
+    assert "unknown task" in capsys.readouterr().err
