@@ -43,7 +43,7 @@ class OpenDrawerEnv(ActiveCameraEnv):
 
     CHEST_HALF = (0.16, 0.18, 0.23)
     """Chest body half sizes (m): depth along the drawer axis, width, height."""
-    TOP_OVERHANG = 0.18
+    TOP_OVERHANG = 0.13
     """How far the top slab reaches past the drawer fronts (m)."""
     DRAWER_HEIGHTS = (0.115, 0.235, 0.355)
     """Centre heights of the bottom, middle and top drawer fronts above the table (m)."""
@@ -55,7 +55,7 @@ class OpenDrawerEnv(ActiveCameraEnv):
     """Radius and half length of the vertical bar handle (m)."""
     DRAWER_TRAVEL = 0.25
     """Prismatic joint range of each drawer (m)."""
-    SPAWN_XY = ((-0.12, 0.34), (-0.02, 0.40))
+    SPAWN_XY = ((-0.12, 0.45), (-0.02, 0.50))
     """(low, high) of the chest centre (x, y) (m)."""
     YAW_RANGE = (-math.pi / 8, math.pi / 8)
     """(low, high) of the chest yaw about z (rad), RLBench's base_rotation_bounds."""
@@ -78,7 +78,7 @@ class OpenDrawerEnv(ActiveCameraEnv):
         shell = [
             box((dx, t, dz), p=(0, dy - t, dz)),                      # back
             box((t, dy, dz), p=(-dx + t, 0, dz)), box((t, dy, dz), p=(dx - t, 0, dz)),  # sides
-            box((dx + 0.01, dy / 2 + self.TOP_OVERHANG / 2, 0.012),
+            box((dx + 0.01, dy + self.TOP_OVERHANG / 2, 0.012),
                 p=(0, -self.TOP_OVERHANG / 2, 2 * dz + 0.012), color=DARK),          # overhanging top
             box((dx, dy, 0.005), p=(0, 0, 0.005)),                    # floor
         ]
@@ -100,7 +100,7 @@ class OpenDrawerEnv(ActiveCameraEnv):
                       (0.0, self.DRAWER_TRAVEL), friction=0.3, damping=2.0)
                  for name, z in zip(("bottom", "middle", "top"), self.DRAWER_HEIGHTS)]
         self.chest = build_articulated(self.scene, "chest", shell, links,
-                                       initial_pose=sapien.Pose(p=[-0.07, 0.37, 0]))
+                                       initial_pose=sapien.Pose(p=[-0.07, 0.47, 0]))
         self.drawer_joint = self.chest.joints_map[f"drawer_{self.DRAWER}_joint"]
 
     # -- episode ------------------------------------------------------------------------------
