@@ -102,3 +102,11 @@ def test_cli_rejects_an_unknown_task(capsys):
     with pytest.raises(SystemExit):
         demos_main(["--task", "stack_blocks"])
     assert "unknown task" in capsys.readouterr().err
+
+
+def test_task_version_ignores_docstrings_but_not_code():
+    from ota_skill.demos.storage import _code_only
+    a = 'def f():\n    """Doc."""\n    X = 1\n    """Attribute doc."""\n    return X\n'
+    b = 'def f():\n    """Other doc."""\n    X = 1\n    return X\n'
+    c = 'def f():\n    X = 2\n    return X\n'
+    assert _code_only(a) == _code_only(b) != _code_only(c)

@@ -10,6 +10,7 @@ so the cache remembers it and it is never read as a success.
 
 from __future__ import annotations
 
+import ast
 import hashlib
 import inspect
 import os
@@ -28,7 +29,11 @@ DEFAULT_ROOT = Path(os.environ.get("OTA_DEMO_DIR", "demos_cache"))
 
 
 def task_version(env_cls: type) -> str:
-    """Short hash of the code that determines a task's demos: its module, the sim layer and the recorder."""
+    """Short hash of the code that determines a task's demos: its module, the sim layer and the recorder.
+
+    The hash is taken over the syntax trees without docstrings, so editing documentation does
+    not invalidate cached demos.
+    """
     import ota_skill.sim as sim
     from . import record
 
@@ -36,8 +41,18 @@ def task_version(env_cls: type) -> str:
     sources = [inspect.getsourcefile(env_cls), inspect.getsourcefile(record)]
     sources += sorted(str(p) for p in Path(inspect.getsourcefile(sim)).parent.glob("*.py"))
     for path in sources:
-        h.update(Path(path).read_bytes())
+        h.update(_code_only(Path(path).read_text()).encode())
     return h.hexdigest()[:12]
+
+
+def _code_only(source: str) -> str:
+    """The syntax tree of a module without its string statements (docstrings), as text."""
+    tree = ast.parse(source)
+    for node in ast.walk(tree):
+        if isinstance(getattr(node, "body", None), list):
+            node.body = [b for b in node.body if not (isinstance(b, ast.Expr) and isinstance(b.value, ast.Constant)
+                                                      and isinstance(b.value.value, str))] or [ast.Pass()]
+    return ast.dump(tree)
 
 
 class DemoStore:

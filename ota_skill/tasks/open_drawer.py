@@ -18,6 +18,12 @@ is what this task implements (``DRAWER = "bottom"``).
 **Success Conditions.** The bottom drawer's prismatic joint has moved more than
 ``OPEN_THRESHOLD`` = 0.15 m from its initial position (RLBench's ``JointCondition``).
 
+**Differences from RLBench.** RLBench's cabinet geometry lives in a binary scene file; this
+chest is built from boxes with a vertical bar handle (the Panda closes across it: a
+horizontal bar at this height would put the 0.2 m-wide hand into the table). The drawers face
+sideways rather than at the robot so that the front camera sees them edge-on rather than
+from behind, and the chest stands clear of the Panda's rest pose.
+
 **Demo keyframes.** pre-grasp in front of the vertical bar handle; grasp (close); pull out 0.22 m.
 Demo viewpoints are computed: the ray from each waypoint along the drawer-front normal,
 tilted up by ``VIEW_ELEVATION``, meets the hemisphere.

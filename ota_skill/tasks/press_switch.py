@@ -16,6 +16,10 @@ the Panda's reach from the robot side (documented in the task card).
 **Success Conditions.** The lever joint has turned more than ``FLIP_THRESHOLD`` = 1.0 rad from
 its initial angle (RLBench's ``JointCondition(joint, 1.0)``; the joint is revolute here).
 
+**Differences from RLBench.** The switch geometry and joint type are not visible in RLBench's
+Python code; this port uses a revolute lever on a box, resting on its lower stop, and narrows
+the yaw range (above). The lever is pushed with closed fingers, as a person flips a switch.
+
 **Demo keyframes.** above the lever tip (fingers closed); behind the tip; push through.
 Demo viewpoints are computed: the ray from the waypoint tilted up from the push direction's
 side meets the hemisphere.
