@@ -3,8 +3,8 @@
 VOR of a viewpoint (paper Eq. 7) = (1/L) sum_l sum_k E^{l,k}: the ROI occupancy entropy at
 the k-th acting keyframe of demo l, seen from that viewpoint after the viewpoint stage. The
 ROI is the 0.25 m cube around the gripper's next target (the authors' ``roi_size``); the
-entropy comes from a fresh ray-cast occupancy grid of the one view (``OccupancyConfig``:
-2 cm voxels over the 1 m scene; pixel stride 2 and 64 samples per ray here, for speed). Each
+entropy comes from a fresh ray-cast occupancy grid of the one view
+(``evaluate.MEASURE_OCCUPANCY``: 2 cm voxels over the 1 m scene, every 2nd pixel). Each
 camera's VOR is normalised by the demo viewpoint's ("demo" row = 1). The stored demo states
 are re-rendered from every camera, so this needs the demos of ``python -m ota_skill.demos``.
 Writes ``<out>/vor.csv`` and the bar chart ``<out>/vor.png`` (the paper's Fig. 4).
@@ -24,14 +24,10 @@ from ota_skill import tasks
 from ota_skill.demos.__main__ import collect
 from ota_skill.demos.storage import DEFAULT_ROOT, DemoStore, task_version
 from ota_skill.leaderboard import atomic_write
-from ota_skill.vision import OccupancyConfig, ray_occupancy, roi_entropy
+from ota_skill.evaluate import roi_entropy_of
 
 FIXED = ("front", "overhead", "wrist")
 """The RLBench default cameras compared with the demo viewpoint."""
-VOR_OCCUPANCY = OccupancyConfig(stride=2, samples=64)
-"""Occupancy settings of the VOR measurement."""
-ROI_SIZE = 0.25
-"""Edge of the ROI cube around the gripper target (m), as the authors' roi_size."""
 
 
 def keyframe_entropies(task: str, demos: int, root=DEFAULT_ROOT) -> pd.DataFrame:
@@ -41,7 +37,6 @@ def keyframe_entropies(task: str, demos: int, root=DEFAULT_ROOT) -> pd.DataFrame
     seeds = store.successes()[:demos]
     env = tasks.make(task, camera_set="front+overhead+wrist+active", render_backend="cpu")
     base = env.unwrapped
-    bounds = torch.tensor(base.SCENE_BOUNDS) + torch.tensor(base.grid.centre).repeat(2)
     rows = []
     for seed in seeds:
         ep = store.read(seed)
@@ -52,10 +47,8 @@ def keyframe_entropies(task: str, demos: int, root=DEFAULT_ROOT) -> pd.DataFrame
             obs = base.get_obs()
             target = torch.as_tensor(ep.pose_actions[frame.waypoint][:3])[None]
             for cam, name in [*((c, c) for c in FIXED), ("active", "demo")]:
-                data, par = obs["sensor_data"][cam], obs["sensor_param"][cam]
-                grid = ray_occupancy(data["depth"], par["intrinsic_cv"], par["extrinsic_cv"], bounds, VOR_OCCUPANCY)
                 rows.append(dict(task=task, seed=seed, keyframe=frame.waypoint, camera=name,
-                                 entropy=float(roi_entropy(grid, bounds, target, ROI_SIZE)[0])))
+                                 entropy=roi_entropy_of(base, obs, target, cam)))
     env.close()
     return pd.DataFrame(rows)
 

@@ -1,0 +1,89 @@
+"""The evaluation protocol on policies with known outcomes: scripted success, timeout, execution failure."""
+
+import math
+
+import pytest
+import torch
+
+from ota_skill.evaluate import EVAL_SEED_BASE, eval_seeds, evaluate, run_episode
+from ota_skill.metrics import summarise
+
+
+class Scripted:
+    """Privileged test policy: the task's own demo keyframes, one per step."""
+
+    camera_set = "active"
+
+    def __init__(self, env):
+        self.env, self.plan = env.unwrapped, []
+
+    def reset(self):
+        self.plan = list(self.env.demo_keyframes())
+
+    def observe(self, obs):
+        return self.plan[0].view
+
+    def act(self, obs):
+        kf = self.plan.pop(0)
+        return torch.cat([kf.pose, kf.gripper_open[:, None]], -1)
+
+
+class Hold:
+    """Looks from a fixed viewpoint and keeps the tool where it is: never interacts."""
+
+    camera_set = "active"
+
+    def __init__(self, env):
+        self.env = env.unwrapped
+
+    def reset(self):
+        pass
+
+    def observe(self, obs):
+        return torch.tensor([[math.radians(40), math.radians(30)]])
+
+    def act(self, obs):
+        return torch.cat([obs["extra"]["tcp_pose"], torch.ones(1, 1)], -1)
+
+
+class OutOfReach(Hold):
+    """Asks for a far corner of the workspace: the executor reports ik_failed."""
+
+    def act(self, obs):
+        return torch.tensor([[0.5, 0.5, 0.85, 0, 1, 0, 0, 1]])
+
+
+@pytest.fixture
+def env(make_env):
+    return make_env("press_switch", render_backend="cpu")
+
+
+def test_eval_seeds_are_fixed_and_disjoint_from_demo_seeds():
+    assert eval_seeds(0, 3) == [EVAL_SEED_BASE, EVAL_SEED_BASE + 1, EVAL_SEED_BASE + 2]
+    assert set(eval_seeds(1, 100)).isdisjoint(eval_seeds(0, 100)) and min(eval_seeds(0, 1)) >= 1000
+    with pytest.raises(ValueError):
+        eval_seeds(-1, 3)
+
+
+def test_scripted_policy_succeeds_and_records_entropies(env):
+    records = evaluate(Scripted(env), "press_switch", seed_index=0, episodes=2, env=env)
+    assert all(r.success and r.end == "success" for r in records)
+    r = records[0]
+    assert r.length == 3 and r.statuses[-1] == "reached" and r.interacted[-1]
+    assert len(r.entropy_before) == len(r.entropy_after) == len(r.entropy_initial) == 3
+    assert all(0.0 <= e <= 1.0 for e in r.entropy_before + r.entropy_after)
+    assert len(r.viewpoints) == 3
+    assert summarise(records)["sr"] == 1.0
+
+
+def test_holding_still_times_out_without_interaction(env):
+    record = run_episode(env, Hold(env), seed=EVAL_SEED_BASE)
+    assert record.end == "timeout" and record.length == 10 and not any(record.interacted)
+    m = summarise([record])
+    assert (m["sr"], m["to"], m["el"], m["ni"], m["fi"]) == (0.0, 1.0, 10.0, 10.0, 10.0)
+
+
+def test_unreachable_target_ends_in_execution_failure(env):
+    record = run_episode(env, OutOfReach(env), seed=EVAL_SEED_BASE)
+    assert record.end == "execution_failure" and record.length == 1 and record.statuses == ("ik_failed",)
+    assert summarise([record])["ef"] == 1.0
