@@ -1,0 +1,205 @@
+"""``python -m ota_skill.bench --all``: train (or reuse) every method on every task, evaluate, write the leaderboard.
+
+Every (method, task, seed) run is trained with ``ota_skill.train`` under one profile,
+evaluated under the fixed protocol of ``ota_skill.evaluate`` and written as one row of
+``leaderboard/results.csv`` (plus its chosen viewpoints); then the tables and figures are
+regenerated. A run whose row already holds the same run id (a hash of method config, task,
+seed, profile, episodes, package and task-code versions) is not repeated, and training
+resumes from its checkpoint, so an interrupted bench picks up where it stopped.
+
+``--submission leaderboard/submissions/<name>`` evaluates a community policy under the same
+protocol and seeds (no training) and adds its rows marked as a submission.
+
+``--executor ray`` runs each (method, task, seed) as a Ray task (``--ray-address`` joins an
+existing cluster); rows come back to the same CSV. ``local`` runs them one after another.
+"""
+
+from __future__ import annotations
+
+import argparse
+import hashlib
+import json
+import sys
+import time
+from dataclasses import dataclass
+from pathlib import Path
+
+import torch
+from tqdm import tqdm
+
+from ota_skill import __version__, leaderboard, tasks
+from ota_skill.demos.storage import task_version
+from ota_skill.evaluate import evaluate
+from ota_skill.metrics import summarise
+from ota_skill.names import KNOWN_METHODS, METHODS, TASKS
+
+PROFILES = ("smoke", "quick", "paper")
+"""Training budgets, as ``ota_skill.train`` defines them."""
+DEFAULT_EPISODES = {"smoke": 2, "quick": 10, "paper": 100}
+"""Evaluation episodes per seed when --episodes is not given (paper: 100 x 3 seeds)."""
+ESTIMATED_SECONDS = {"smoke": 60, "quick": 110, "paper": 6 * 3600}
+"""Rough wall time of one run (train + evaluate) per profile, for the plan: smoke and quick on
+2 CPU cores, paper on one GPU (see README for the measured values)."""
+
+
+@dataclass(frozen=True)
+class Run:
+    """One cell of the grid."""
+
+    method: str
+    task: str
+    seed: int
+    profile: str
+    episodes: int
+
+    def run_id(self) -> str:
+        """Hash of everything that determines this run's result."""
+        from ota_skill.train import method_config_json
+        blob = json.dumps([self.method, method_config_json(self.method), self.task, self.seed, self.profile,
+                           self.episodes, __version__, task_version(tasks.env_class(self.task))])
+        return hashlib.sha256(blob.encode()).hexdigest()[:12]
+
+    def run_dir(self, root: Path) -> Path:
+        """Where the training run lives."""
+        return root / self.profile / self.task / self.method / f"seed{self.seed}"
+
+
+def device_name() -> str:
+    """The device a row is produced on, in words."""
+    if torch.cuda.is_available():
+        return f"cuda: {torch.cuda.get_device_name(0)}"
+    import os
+    return f"cpu: {os.cpu_count()} cores"
+
+
+def execute(run: Run, runs_root: str) -> tuple[list[dict], list[dict]]:
+    """Train (or resume / reuse) and evaluate one run; returns its results and viewpoint rows."""
+    from ota_skill.train import load_policy, train
+    run_dir = train(run.task, run.method, run.seed, run.profile, run.run_dir(Path(runs_root)), resume=True)
+    policy, budget = load_policy(run_dir)
+    records = evaluate(policy, run.task, run.seed, run.episodes)
+    key = dict(method=run.method, task=run.task, seed=run.seed, profile=run.profile)
+    row = leaderboard.result_row(summarise(records), episodes=run.episodes, updates=budget["updates"],
+                                 demos=budget["demos"], device=device_name(), run_id=run.run_id(), **key)
+    return [row], leaderboard.viewpoint_rows(records, **key)
+
+
+def evaluate_submission(folder: str, profile: str, episodes: int, seeds: int, task_filter: list[str] | None):
+    """Rows of a community submission under the benchmark protocol (no training)."""
+    from ota_skill.submissions import build_policy, read_manifest
+    sub = read_manifest(folder)
+    rows, views = [], []
+    for task in [t for t in sub.tasks if task_filter is None or t in task_filter]:
+        for seed in range(seeds):
+            policy = build_policy(sub, task)
+            env = tasks.make(task, camera_set=sub.camera_set, render_backend="cpu")
+            if sub.privileged:
+                policy.bind(env)
+            records = evaluate(policy, task, seed, episodes, env=env)
+            env.close()
+            key = dict(method=sub.name, task=task, seed=seed, profile=profile, submission=True)
+            rid = hashlib.sha256(json.dumps([sub.name, task, seed, episodes, sub.weights.read_bytes().hex()])
+                                 .encode()).hexdigest()[:12]
+            notes = "privileged: reads the simulator" if sub.privileged else ""
+            rows.append(leaderboard.result_row(summarise(records), episodes=episodes, updates=0, demos=0,
+                                               device=device_name(), run_id=rid, notes=notes, **key))
+            views += leaderboard.viewpoint_rows(records, **key)
+    return rows, views
+
+
+def plan(args) -> list[Run]:
+    """The runs the arguments ask for, in grid order."""
+    methods = list(METHODS) if args.all or not args.methods else args.methods.split(",")
+    task_names = list(TASKS) if args.all or not args.tasks else args.tasks.split(",")
+    bad_m = [m for m in methods if m not in KNOWN_METHODS]
+    if bad_m:
+        raise ValueError(f"unknown method(s) {bad_m}: use {', '.join(KNOWN_METHODS)}")
+    for t in task_names:
+        tasks.env_id(t)
+    episodes = args.episodes or DEFAULT_EPISODES[args.profile]
+    return [Run(m, t, s, args.profile, episodes) for m in methods for t in task_names for s in range(args.seeds)]
+
+
+def finished_ids(results: Path) -> set[str]:
+    """Run ids already in the results CSV."""
+    if not results.exists():
+        return set()
+    return set(leaderboard.read_results(results)["run_id"])
+
+
+def main(argv=None) -> int:
+    p = argparse.ArgumentParser(prog="python -m ota_skill.bench", description=__doc__.splitlines()[0])
+    p.add_argument("--all", action="store_true", help="every method in baselines/ on every task")
+    p.add_argument("--tasks", help="comma-separated task names")
+    p.add_argument("--methods", help="comma-separated method names")
+    p.add_argument("--seeds", type=int, default=3, help="training seeds per (method, task) (default 3)")
+    p.add_argument("--profile", choices=PROFILES, default="quick")
+    p.add_argument("--episodes", type=int, help=f"evaluation episodes per seed (default {DEFAULT_EPISODES})")
+    p.add_argument("--executor", choices=("local", "ray"), default="local")
+    p.add_argument("--ray-address", help="address of an existing Ray cluster (default: a local instance)")
+    p.add_argument("--wandb", action="store_true", help="log training runs to wandb (offline unless logged in)")
+    p.add_argument("--submission", help="evaluate a community submission folder instead of training")
+    p.add_argument("--results", default="leaderboard/results.csv")
+    p.add_argument("--runs", default="runs", help="root of the training run directories")
+    args = p.parse_args(argv)
+    if args.episodes is not None and args.episodes < 1:
+        p.error("--episodes must be >= 1")
+    if args.seeds < 1:
+        p.error("--seeds must be >= 1")
+    if args.wandb:
+        import os
+        os.environ.setdefault("WANDB_MODE", "offline")
+        os.environ["OTA_WANDB"] = "1"
+    results = Path(args.results)
+    if args.submission:
+        from ota_skill.submissions import SubmissionError
+        episodes = args.episodes or DEFAULT_EPISODES[args.profile]
+        try:
+            rows, views = evaluate_submission(args.submission, args.profile, episodes, args.seeds,
+                                              args.tasks.split(",") if args.tasks else None)
+        except SubmissionError as e:
+            print(f"bench: {e}", file=sys.stderr)
+            return 2
+        leaderboard.upsert_rows(results, rows)
+        leaderboard.upsert_viewpoints(results.with_name("viewpoints.csv"), views)
+    else:
+        if not (args.all or args.tasks or args.methods):
+            p.error("say what to run: --all, --tasks and/or --methods, or --submission")
+        try:
+            runs = plan(args)
+        except ValueError as e:
+            p.error(str(e))
+        done = finished_ids(results)
+        todo = [r for r in runs if r.run_id() not in done]
+        est = len(todo) * ESTIMATED_SECONDS[args.profile]
+        print(f"plan: {len(runs)} runs ({len(runs) - len(todo)} already finished), profile {args.profile}, "
+              f"{runs[0].episodes} episodes per seed, executor {args.executor}; "
+              f"estimated {est / 60:.0f} min", flush=True)
+        t0 = time.time()
+        for rows, views in tqdm(run_all(todo, args), total=len(todo), desc="runs", unit="run"):
+            leaderboard.upsert_rows(results, rows)
+            leaderboard.upsert_viewpoints(results.with_name("viewpoints.csv"), views)
+        print(f"bench: {len(todo)} runs in {(time.time() - t0) / 60:.1f} min")
+    md = leaderboard.render(results, results.parent)
+    print(md.read_text().split("\n## ", 2)[1] if "\n## " in md.read_text() else md.read_text())
+    return 0
+
+
+def run_all(runs: list[Run], args):
+    """Yield each run's rows as it finishes, locally in order or as Ray tasks."""
+    if args.executor == "local":
+        for run in runs:
+            yield execute(run, args.runs)
+        return
+    import ray
+    ray.init(address=args.ray_address, ignore_reinit_error=True, log_to_driver=False)
+    gpus = 1 if args.profile == "paper" and torch.cuda.is_available() else 0
+    remote = ray.remote(num_cpus=1, num_gpus=gpus)(execute)
+    pending = [remote.remote(run, str(Path(args.runs).resolve())) for run in runs]
+    while pending:
+        ready, pending = ray.wait(pending, num_returns=1)
+        yield ray.get(ready[0])
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,82 @@
+"""Community submissions: the example evaluates end to end; malformed manifests and pickles are refused."""
+
+import json
+import pickle
+import shutil
+from pathlib import Path
+
+import pytest
+import torch
+from safetensors.torch import save_file
+
+from ota_skill.bench import main as bench_main
+from ota_skill.leaderboard import read_results
+from ota_skill.submissions import SubmissionError, build_policy, read_manifest
+
+EXAMPLE = Path(__file__).parents[1] / "leaderboard" / "submissions" / "scripted_waypoints"
+
+
+@pytest.fixture
+def sub(tmp_path):
+    folder = tmp_path / "sub"
+    shutil.copytree(EXAMPLE, folder)
+    return folder
+
+
+def _edit(folder, **changes):
+    path = folder / "submission.json"
+    data = json.loads(path.read_text())
+    for k, v in changes.items():
+        if v is None:
+            data.pop(k)
+        else:
+            data[k] = v
+    path.write_text(json.dumps(data))
+
+
+@pytest.mark.parametrize("changes, message", [
+    (dict(entry_point=None), "missing field 'entry_point'"),
+    (dict(tasks=["stack_blocks"]), "unknown task"),
+    (dict(entry_point="policy"), "module:Class"),
+    (dict(weights="nope.safetensors"), "not found"),
+    (dict(camera_set="left_shoulder"), "unknown camera set"),
+    (dict(colour="red"), "unknown field"),
+])
+def test_malformed_manifests_fail_with_clear_messages(sub, changes, message):
+    _edit(sub, **changes)
+    with pytest.raises(SubmissionError, match=message):
+        read_manifest(sub)
+
+
+def test_bad_entry_point_class_is_reported(sub):
+    _edit(sub, entry_point="policy:NoSuchPolicy")
+    with pytest.raises(SubmissionError, match="no class 'NoSuchPolicy'"):
+        build_policy(read_manifest(sub), "press_switch")
+
+
+def test_pickled_weights_are_refused(sub):
+    with open(sub / "weights.safetensors", "wb") as f:
+        pickle.dump({"view_offset": torch.zeros(2)}, f)
+    with pytest.raises(SubmissionError, match="not a safetensors file"):
+        build_policy(read_manifest(sub), "press_switch")
+
+
+def test_code_that_unpickles_is_refused(sub):
+    (sub / "sneaky.py").write_text(
+        "import pickle\nclass Sneaky:\n    def __init__(self, weights, task):\n"
+        "        pickle.loads(b'\\x80\\x04K\\x01.')\n")
+    _edit(sub, entry_point="sneaky:Sneaky")
+    with pytest.raises(SubmissionError, match="unpickle"):
+        build_policy(read_manifest(sub), "press_switch")
+    assert pickle.loads(pickle.dumps(1)) == 1  # the guard is lifted afterwards
+
+
+def test_example_submission_evaluates_end_to_end(sub, tmp_path):
+    results = tmp_path / "lb" / "results.csv"
+    code = bench_main(["--submission", str(sub), "--tasks", "press_switch", "--seeds", "1", "--episodes", "1",
+                       "--profile", "smoke", "--results", str(results)])
+    assert code == 0
+    rows = read_results(results)
+    assert len(rows) == 1 and bool(rows.submission.iloc[0]) and rows.sr.iloc[0] == 1.0
+    assert "privileged" in rows.notes.iloc[0]
+    assert (tmp_path / "lb" / "LEADERBOARD.md").exists()
