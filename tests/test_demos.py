@@ -1,4 +1,4 @@
-"""Scripted demos: both foundation tasks succeed, storage round-trips atomically, the CLI reports k/N."""
+"""Scripted demos: the recorder's sweeps and keyframes, atomic storage, the cache, the CLI (success per task: test_tasks.py)."""
 
 import h5py
 import numpy as np
@@ -8,29 +8,6 @@ import torch
 from ota_skill.demos import DemoStore, record_episode
 from ota_skill.demos.__main__ import main as demos_main
 from ota_skill.demos.record import STAGES, sweep
-
-from .conftest import run_demo
-
-TASKS = ["open_drawer", "press_switch"]
-
-
-@pytest.mark.parametrize("task", TASKS)
-@pytest.mark.parametrize("seed", [0, 11])
-def test_scripted_demo_succeeds(make_env, task, seed):
-    env = make_env(task, render_backend="none", obs_mode="state_dict")
-    success, info = run_demo(env, seed)
-    assert success, f"{task} seed {seed}: status {info['execution_status'].tolist()}"
-
-
-@pytest.mark.parametrize("task", TASKS)
-def test_doing_nothing_does_not_succeed(make_env, task):
-    env = make_env(task, render_backend="none", obs_mode="state_dict")
-    env.reset(seed=0)
-    tcp = env.unwrapped.agent.tcp.pose.raw_pose
-    for _ in range(2):
-        env.step({"view": env.unwrapped.viewpoint})
-        _, _, _, _, info = env.step({"pose": torch.cat([tcp, torch.ones(1, 1)], -1)})
-    assert not bool(info["success"][0])
 
 
 def test_sweep_moves_at_most_one_step_and_excludes_the_goal():
