@@ -1,0 +1,306 @@
+"""Viewpoint-aware demo augmentation (paper Sec. IV-C, Eq. 3-4; ota_method.md section 7).
+
+A recorded demo (`ota_skill.demos.record`) has, for each waypoint j, a camera sweep (stage
+`viewpoint`, non-keyframes), the viewpoint keyframe k_v[j] where the camera arrived, and the
+waypoint keyframe k_p[j] after the arm moved. The frame before waypoint j's sweep is
+pre_j = 0 (the initial frame) for j = 0 and k_p[j-1] after.
+
+* **Raw transitions T** (paper Eq. 3), one per waypoint: NBV from pre_j, post-NBV view k_v[j],
+  NBP acts to waypoint j, next frame k_p[j].
+* **Augmented transitions T_a** (paper Eq. 4): the NBV start s is re-sampled at every `every_n`-th
+  frame between pre_j and k_v[j] (sweep frames included; pre_j always), and the post-NBV view v at
+  every `every_n`-th sweep frame after s, besides k_v[j]. The NBV viewpoint label is the camera of
+  v (the view the move actually reached); the NBP action is still waypoint j's pose.
+
+Per transition: ROI label = waypoint j's gripper position + uniform jitter of +-`roi_jitter` *
+`crop_half_extent` per axis (released: 0.65 * 0.15 m; C2FARM 0.75), drawn from the caller's seeded
+generator; NBP label = waypoint j's pose action; task reward `TERMINAL_REWARD` and terminal at the
+last waypoint, else 0. `next_roi` is the ROI label of the next raw transition (the NBP's next crop).
+The auxiliary rewards of a demo transition (`rewards`) take the true gripper target as the ROI:
+r_e = E(start view) - E(post-NBV view), r_i = +0.02 when that ROI is non-empty in the post-NBV view.
+
+The recorder sweeps in 10 deg steps, so every sweep frame here is what the authors' every-10th
+frame of a 1 deg sweep gives (their `demo_augmentation_every_n = 10`): `every_n = 1` matches it.
+The recorder stores no frames while the arm moves, so C2FARM's intermediate-arm start states do
+not exist; for fixed cameras (`sweeps=False`) a sweep frame shows the same scene as pre_j, so the
+plan keeps only the raw transitions. `plan_transitions` only plans indices and labels (pure);
+`demo_rows` turns a plan into the replay rows of a `Stack`, re-rendering the stored states for
+fixed-camera methods.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
+
+import numpy as np
+import torch
+
+from ota_skill.agents import rewards
+from ota_skill.demos.record import STAGES, DemoEpisode, Frame
+from ota_skill.vision.occupancy import OccupancyConfig
+from ota_skill.vision.voxels import NBP_CROP_HALF_EXTENT
+
+TERMINAL_REWARD = 100.0
+"""Task reward stored on the last demo transition (success; x0.01 in the update -> 1)."""
+VIEWPOINT_STAGE = STAGES.index("viewpoint")
+"""Stage index of camera-sweep frames and viewpoint keyframes."""
+WAYPOINT_STAGE = STAGES.index("waypoint")
+"""Stage index of the frames recorded after a waypoint was executed."""
+
+
+@dataclass(frozen=True)
+class AugmentConfig:
+    """How demo transitions are sampled."""
+
+    enabled: bool = True
+    """Viewpoint-aware augmentation T_a (ablation: False keeps the raw keyframe transitions T only)."""
+    every_n: int = 1
+    """Stride (frames) of the re-sampled NBV start frames and post-NBV sweep frames (1: every 10 deg sweep step)."""
+    roi_jitter: float = 0.65
+    """ROI label jitter as a fraction of `crop_half_extent` (released OTA 0.65, C2FARM 0.75)."""
+    crop_half_extent: float = NBP_CROP_HALF_EXTENT
+    """Half side of the NBP crop (m); the jitter range is roi_jitter times it."""
+    sweeps: bool = True
+    """Sweep frames are distinct observations (active camera); False for fixed cameras."""
+
+    def __post_init__(self):
+        if self.every_n < 1:
+            raise ValueError(f"every_n must be >= 1, got {self.every_n}")
+        if not 0.0 <= self.roi_jitter < 1.0:
+            raise ValueError(f"roi_jitter must lie in [0, 1), got {self.roi_jitter}")
+
+
+@dataclass(frozen=True)
+class KeyframePair:
+    """One waypoint's frames: pre (before its sweep), the sweep frames, k_v (camera arrived), k_p (arm moved)."""
+
+    waypoint: int
+    pre: int
+    sweep: tuple[int, ...]
+    view: int
+    pose: int
+
+
+@dataclass(frozen=True)
+class DemoTransition:
+    """One planned demo transition (both layers): frame indices and labels, world frame."""
+
+    waypoint: int
+    """Waypoint index j the NBP acts to."""
+    start: int
+    """Frame of the NBV observation o_t."""
+    view_frame: int
+    """Frame of the post-NBV observation o_t' (its camera is the NBV viewpoint label)."""
+    next_frame: int
+    """Frame after the arm moved, o_{t+1} (k_p[j]): the NBV's next observation."""
+    next_view_frame: int
+    """Frame of the NBP's next observation: the next raw transition's post-NBV view (k_p[j] when terminal)."""
+    view_label: np.ndarray
+    """NBV viewpoint label (2,) (theta, phi) rad: the camera of `view_frame`."""
+    roi_label: np.ndarray
+    """NBV ROI label (3,) m: waypoint j's gripper position + jitter."""
+    pose_label: np.ndarray
+    """NBP label (8,): waypoint j's pose action [xyz, wxyz, gripper_open]."""
+    next_roi: np.ndarray
+    """ROI label (3,) m of the next raw transition (this one's when terminal): centre of the NBP's next crop."""
+    reward: float
+    """Task reward: `TERMINAL_REWARD` at the last waypoint, else 0."""
+    terminal: bool
+    """The last waypoint: no bootstrap."""
+
+
+def keyframe_pairs(stages: np.ndarray, keyframes: np.ndarray, waypoints: np.ndarray) -> list[KeyframePair]:
+    """Per-waypoint frame indices of a demo from its per-frame stage, keyframe flag and waypoint index."""
+    stages, keyframes, waypoints = (np.asarray(a) for a in (stages, keyframes, waypoints))
+    pairs, pre = [], 0
+    for j in range(int(waypoints.max(initial=-1)) + 1):
+        mine = np.flatnonzero(waypoints == j)
+        view = [int(f) for f in mine if stages[f] == VIEWPOINT_STAGE and keyframes[f]]
+        pose = [int(f) for f in mine if stages[f] == WAYPOINT_STAGE and keyframes[f]]
+        if len(view) != 1 or len(pose) != 1 or not pre < view[0] < pose[0]:
+            raise ValueError(f"waypoint {j}: expected one viewpoint keyframe then one waypoint keyframe after "
+                             f"frame {pre}, got {view} and {pose}")
+        sweep = tuple(int(f) for f in mine if stages[f] == VIEWPOINT_STAGE and not keyframes[f])
+        pairs.append(KeyframePair(j, pre, sweep, view[0], pose[0]))
+        pre = pose[0]
+    return pairs
+
+
+def plan_frames(pairs: list[KeyframePair], config: AugmentConfig) -> list[tuple[int, int, int]]:
+    """(waypoint, start frame, post-NBV frame) of every transition, in order (see the module docstring)."""
+    plan = []
+    for p in pairs:
+        if not config.enabled or not config.sweeps:
+            plan.append((p.waypoint, p.pre, p.view))
+            continue
+        candidates = (p.pre, *p.sweep, p.view)
+        starts = [s for s in candidates if s == p.pre or s % config.every_n == 0]
+        for s in starts:
+            views = [v for v in p.sweep if v > s and v % config.every_n == 0]
+            plan.extend((p.waypoint, s, v) for v in (*views, p.view))
+    return plan
+
+
+def jittered_roi(position: np.ndarray, config: AugmentConfig, rng: np.random.Generator) -> np.ndarray:
+    """ROI label (3,): position + U(-r, r) per axis, r = roi_jitter * crop_half_extent (m)."""
+    r = config.roi_jitter * config.crop_half_extent
+    return (np.asarray(position, dtype=np.float64) + rng.uniform(-r, r, 3)).astype(np.float32)
+
+
+def plan_transitions(stages: np.ndarray, keyframes: np.ndarray, waypoints: np.ndarray, cameras: np.ndarray,
+                     pose_actions: np.ndarray, config: AugmentConfig,
+                     rng: np.random.Generator) -> list[DemoTransition]:
+    """Every transition of one demo, from per-frame stage / keyframe / waypoint / camera (F, 2) and poses (K, 8)."""
+    pairs = keyframe_pairs(stages, keyframes, waypoints)
+    pose_actions = np.asarray(pose_actions, dtype=np.float32)
+    if len(pose_actions) != len(pairs):
+        raise ValueError(f"{len(pairs)} waypoints in the frames but {len(pose_actions)} pose actions")
+    last = len(pairs) - 1
+    raw_roi = [jittered_roi(pose_actions[j, :3], config, rng) for j in range(len(pairs))]
+    out = []
+    for j, start, view in plan_frames(pairs, config):
+        terminal = j == last
+        out.append(DemoTransition(
+            waypoint=j, start=start, view_frame=view, next_frame=pairs[j].pose,
+            next_view_frame=pairs[j].pose if terminal else pairs[j + 1].view,
+            view_label=np.asarray(cameras[view], dtype=np.float32),
+            roi_label=raw_roi[j] if (start, view) == (pairs[j].pre, pairs[j].view)
+            else jittered_roi(pose_actions[j, :3], config, rng),
+            pose_label=pose_actions[j], next_roi=raw_roi[j] if terminal else raw_roi[j + 1],
+            reward=TERMINAL_REWARD if terminal else 0.0, terminal=terminal))
+    return out
+
+
+def plan_episode(episode, config: AugmentConfig, rng: np.random.Generator) -> list[DemoTransition]:
+    """`plan_transitions` for a `DemoEpisode` (successful, with frames)."""
+    if not episode.success or not episode.frames:
+        raise ValueError(f"demo seed {episode.seed} of {episode.task} failed ({episode.failure}); it has no frames")
+    f = episode.frames
+    return plan_transitions(np.array([x.stage for x in f]), np.array([x.keyframe for x in f]),
+                            np.array([x.waypoint for x in f]), np.stack([x.camera for x in f]),
+                            np.stack(episode.pose_actions), config, rng)
+
+
+# -- plans -> replay rows -------------------------------------------------------------------------
+def scene_frame(frames: Sequence[Frame], index: int, sweeps: bool) -> int:
+    """The frame whose scene `index` shows to the method's cameras: itself, or for fixed cameras the last
+    frame before its camera sweep (sweep frames and viewpoint keyframes only moved the active camera)."""
+    if sweeps:
+        return index
+    while index > 0 and frames[index].stage == VIEWPOINT_STAGE:
+        index -= 1
+    return index
+
+
+def frame_extra(frames: Sequence[Frame], camera: torch.Tensor | None = None) -> dict[str, torch.Tensor]:
+    """The `extra` observation entries (F, ...) of stored frames; `camera` (2,) overrides their viewpoint."""
+    extra = {"tcp_pose": torch.from_numpy(np.stack([f.tcp_pose for f in frames])).float(),
+             "gripper_open": torch.tensor([f.gripper_open for f in frames], dtype=torch.float32),
+             "finger_qpos": torch.from_numpy(np.stack([f.finger_qpos for f in frames])).float(),
+             "camera": torch.from_numpy(np.stack([f.camera for f in frames])).float(),
+             "phase": torch.ones(len(frames))}
+    if camera is not None:
+        extra["camera"] = camera.float().reshape(1, 2).expand(len(frames), 2).clone()
+    return extra
+
+
+def stored_obs(frames: Sequence[Frame]) -> dict:
+    """A raw observation (batch = frames) of the active camera, from what the recorder stored."""
+    return {"sensor_data": {"active": {"rgb": torch.from_numpy(np.stack([f.rgb for f in frames])),
+                                       "depth": torch.from_numpy(np.stack([f.depth for f in frames]))}},
+            "sensor_param": {"active": {"intrinsic_cv": torch.from_numpy(np.stack([f.intrinsic for f in frames])),
+                                        "extrinsic_cv": torch.from_numpy(np.stack([f.extrinsic for f in frames]))}},
+            "extra": frame_extra(frames)}
+
+
+def rendered_obs(env, seed: int, frames: Sequence[Frame], cameras: Sequence[str]) -> dict:
+    """A raw observation (batch = frames) of an env's fixed cameras at the frames' stored states (num_envs = 1)."""
+    base = env.unwrapped
+    env.reset(seed=seed)
+    data = {c: {"rgb": [], "depth": []} for c in cameras}
+    param = {c: {"intrinsic_cv": [], "extrinsic_cv": []} for c in cameras}
+    for f in frames:
+        base.set_state(torch.as_tensor(f.state)[None].to(base.device))
+        obs = base.get_obs()
+        for c in cameras:
+            for k in data[c]:
+                data[c][k].append(obs["sensor_data"][c][k].cpu())
+            for k in param[c]:
+                param[c][k].append(obs["sensor_param"][c][k].cpu())
+    cat = lambda d: {c: {k: torch.cat(v) for k, v in parts.items()} for c, parts in d.items()}  # noqa: E731
+    return {"sensor_data": cat(data), "sensor_param": cat(param),
+            "extra": frame_extra(frames, base.grid.initial(1)[0])}
+
+
+def obs_logodds(obs: Mapping, cameras: Sequence[str], bounds: torch.Tensor, config: OccupancyConfig) -> torch.Tensor:
+    """Log-odds grid (N, R, R, R) of the named cameras of a raw observation (summed over cameras)."""
+    views = [(obs["sensor_data"][c]["depth"], obs["sensor_param"][c]["intrinsic_cv"],
+              obs["sensor_param"][c]["extrinsic_cv"]) for c in cameras]
+    return rewards.views_logodds(views, bounds, config)
+
+
+def _take(inp: Mapping[str, torch.Tensor], index: torch.Tensor) -> dict[str, torch.Tensor]:
+    """Rows `index` of every preprocessed input."""
+    return {k: v[index.to(v.device)] for k, v in inp.items()}
+
+
+@torch.no_grad()
+def demo_rows(stack, episode: DemoEpisode, plan: Sequence[DemoTransition],
+              env=None) -> tuple[dict[str, torch.Tensor], torch.Tensor, torch.Tensor]:
+    """Replay rows (T, ...) of a `Stack` for a demo's planned transitions, with terminal and timeout (T,).
+
+    Active-camera stacks read the stored images; fixed-camera stacks need `env`, an env of their
+    camera set (num_envs = 1), to re-render the stored states.
+    """
+    cfg = stack.config
+    frames = episode.frames
+    sweeps = stack.active
+    needed = sorted({scene_frame(frames, i, sweeps) for t in plan
+                     for i in (t.start, t.view_frame, t.next_frame, t.next_view_frame)})
+    if sweeps:
+        obs = stored_obs([frames[i] for i in needed])
+    else:
+        if env is None:
+            raise ValueError(f"{cfg.name} sees fixed cameras: demo_rows needs an env to re-render the demo states")
+        obs = rendered_obs(env, episode.seed, [frames[i] for i in needed], stack.cameras)
+    pos = {f: k for k, f in enumerate(needed)}
+
+    def col(attr: str) -> torch.Tensor:
+        return torch.tensor([pos[scene_frame(frames, getattr(t, attr), sweeps)] for t in plan])
+
+    def label(attr: str) -> torch.Tensor:
+        return torch.from_numpy(np.stack([getattr(t, attr) for t in plan])).float()
+
+    start, view, nxt, next_view = col("start"), col("view_frame"), col("next_frame"), col("next_view_frame")
+    inp = stack.inputs(obs)
+    scene_voxels, scene_proprio = stack.nbv_inputs(inp)
+    views = inp["view"]
+    index, bins, centre = stack.encode_roi(label("roi_label"), label("view_label"), views[start])
+    nbp_voxels, nbp_proprio = stack.nbp_inputs(_take(inp, view), centre)
+    nbp_index, nbp_bins = stack.nbp.encode(label("pose_label"), centre, views[view])
+    _, _, next_centre = stack.encode_roi(label("next_roi"), views[next_view], views[nxt])
+    next_voxels, next_proprio = stack.nbp_inputs(_take(inp, next_view), next_centre)
+
+    t = len(plan)
+    nbv_aux, nbp_aux = torch.zeros(t), torch.zeros(t)
+    if cfg.aux_rewards:
+        occ = OccupancyConfig(stride=cfg.occupancy_stride, samples=cfg.occupancy_samples)
+        bounds = stack.nbv.bounds(1)[0].cpu()
+        stats = rewards.ROIStatistics(obs_logodds(obs, stack.cameras, bounds, occ), bounds, cfg.occupied_probability)
+        target = label("pose_label")[:, :3]
+        nbp_aux = rewards.demo_interaction_reward(stats.nonempty(view, target, cfg.roi_size), cfg.reach_reward)
+        nbv_aux = nbp_aux.clone()
+        if cfg.choose_view:
+            before, after = stats.entropy_of(start, target, cfg.roi_size), stats.entropy_of(view, target, cfg.roi_size)
+            nbv_aux += rewards.entropy_reward(before, after, cfg.entropy_k)
+    n, p = stack.nbv.layer_config.name, stack.nbp.layer_config.name
+    rows = {f"{n}_voxels": scene_voxels[start].half(), f"{n}_proprio": scene_proprio[start],
+            f"{n}_voxel_index": index, f"{n}_head_bins": bins, f"{n}_aux_reward": nbv_aux,
+            f"{n}_next_voxels": scene_voxels[nxt].half(), f"{n}_next_proprio": scene_proprio[nxt],
+            f"{p}_voxels": nbp_voxels.half(), f"{p}_proprio": nbp_proprio, f"{p}_voxel_index": nbp_index,
+            f"{p}_head_bins": nbp_bins, f"{p}_aux_reward": nbp_aux,
+            f"{p}_next_voxels": next_voxels.half(), f"{p}_next_proprio": next_proprio,
+            "reward": torch.tensor([x.reward for x in plan], dtype=torch.float32)}
+    terminal = torch.tensor([x.terminal for x in plan])
+    return {k: v.cpu() for k, v in rows.items()}, terminal, torch.zeros(t, dtype=torch.bool)

@@ -1,0 +1,490 @@
+"""``python -m ota_skill.train --task open_drawer --method ours --seed 0 [--profile quick]``: the one trainer.
+
+Every method (`baselines/<method>.json`, `ota_skill.agents.methods`) trains here (paper Sec. V;
+ota_method.md sections 2 and 7-8; YARR's `PyTorchTrainRunner` made synchronous):
+
+1. Seed once (torch, and numpy generators derived from the seed for demo jitter, replay sampling and
+   the env's training episodes).
+2. Fill the prioritised replay with the method's demo transitions (`augment.plan_episode` +
+   `augment.demo_rows`).
+3. Alternate online env steps (NBV observe -> NBP act, auxiliary rewards, one replay row per step)
+   and updates, so that batch_size * updates / online transitions stays <= `replay_ratio`; no update
+   before `warmup` transitions. Soft target updates happen inside every layer update.
+4. Every `checkpoint_every` updates write `checkpoint.safetensors` atomically (both layers with target
+   nets and Adam state, the torch RNG, and in its metadata the counters and numpy RNG states).
+
+A run directory holds `config.json` (the resolved method config, task, seed, profile), the checkpoint,
+`metrics.jsonl` (one JSON object per log row: `update`, `episode`, `losses/...`, `train/...`) and,
+with `--wandb`, a wandb run (offline unless logged in; `WANDB_MODE` wins). `--resume` continues from
+the checkpoint: weights, optimiser, counters and RNG states come back; the replay is refilled from the
+demos (its online part is not checkpointed: at the paper's scale it is tens of GB), and metrics rows
+newer than the checkpoint are dropped. `load_policy(run_dir)` gives the evaluation-facing `Policy`.
+
+Profiles (`PROFILES`) override the scale fields of a method config: `paper` (none: 40,000 updates,
+batch 128, width 64; for a CUDA GPU), `quick` (the CPU default, about 2 minutes for one task and
+method) and `smoke` (seconds of learning, for tests).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import os
+import sys
+import time
+from collections import deque
+from collections.abc import Callable, Iterator
+from dataclasses import dataclass, field, replace
+from pathlib import Path
+
+import numpy as np
+import torch
+from safetensors import safe_open
+from safetensors.torch import load_file, save_file
+
+from ota_skill import tasks
+from ota_skill.agents import augment, losses, rewards
+from ota_skill.agents.methods import MethodConfig, load_method
+from ota_skill.agents.replay import PrioritizedReplayBuffer
+from ota_skill.agents.stack import Policy, Stack
+from ota_skill.demos.__main__ import collect
+from ota_skill.demos.storage import DEFAULT_ROOT, DemoStore, task_version
+from ota_skill.sim.active_env import ActiveCameraEnv
+from ota_skill.sim.executor import Status
+from ota_skill.vision.occupancy import OccupancyConfig
+
+
+@dataclass(frozen=True)
+class Profile:
+    """A training scale: overrides of `MethodConfig` fields plus run settings."""
+
+    name: str
+    """Profile name, recorded in every run."""
+    overrides: dict = field(default_factory=dict)
+    """MethodConfig field -> value at this scale (empty: the method's paper-scale values)."""
+    max_demos: int | None = None
+    """Cap on the method's demo count (None: as the method says)."""
+    checkpoint_every: int = 1000
+    """Updates between checkpoints."""
+    log_every: int = 100
+    """Updates between metrics rows."""
+
+
+PROFILES: dict[str, Profile] = {
+    "paper": Profile("paper"),
+    "quick": Profile("quick", dict(width=16, batch_size=8, updates=150, replay_capacity=2048, replay_ratio=300,
+                                   warmup=16, augment_every_n=2, occupancy_stride=4, occupancy_samples=32),
+                     checkpoint_every=50, log_every=10),
+    "smoke": Profile("smoke", dict(width=8, dense_feats=32, batch_size=4, updates=6, replay_capacity=256,
+                                   replay_ratio=12, warmup=4, augment_every_n=4, occupancy_stride=8,
+                                   occupancy_samples=16),
+                     max_demos=2, checkpoint_every=2, log_every=1),
+}
+"""Training profiles by name (the CLI's `--profile`)."""
+TRAIN_SEED_OFFSET = 1_000_000
+"""Training episodes of run seed s use env seeds TRAIN_SEED_OFFSET * (s + 1) + k, far from demo seeds (0, 1, ...)."""
+SUCCESS_WINDOW = 10
+"""Episodes in the running training success rate."""
+CHECKPOINT = "checkpoint.safetensors"
+"""File name of the latest checkpoint in a run directory."""
+
+
+def resolve(method: str | MethodConfig, profile: str) -> MethodConfig:
+    """The method config at a profile's scale."""
+    if profile not in PROFILES:
+        raise ValueError(f"unknown profile {profile!r}: use one of {sorted(PROFILES)}")
+    cfg = load_method(method) if isinstance(method, str) else method
+    p = PROFILES[profile]
+    cfg = replace(cfg, **p.overrides)
+    return replace(cfg, demos=min(cfg.demos, p.max_demos)) if p.max_demos is not None else cfg
+
+
+def default_device() -> str:
+    """CUDA when available, else CPU."""
+    return "cuda" if torch.cuda.is_available() else "cpu"
+
+
+def make_env(task: str, camera_set: str):
+    """A one-env training/rendering env of a task and camera set (CPU rendering without CUDA)."""
+    kwargs = {} if torch.cuda.is_available() else {"render_backend": "cpu"}
+    return tasks.make(task, camera_set=camera_set, **kwargs)
+
+
+# -- demos -> replay ----------------------------------------------------------------------------------
+def augment_config(cfg: MethodConfig) -> augment.AugmentConfig:
+    """The demo sampling of a method."""
+    return augment.AugmentConfig(enabled=cfg.augmentation, every_n=cfg.augment_every_n, roi_jitter=cfg.roi_jitter,
+                                 sweeps=cfg.active)
+
+
+def demo_episodes(task: str, count: int, root=DEFAULT_ROOT, first_seed: int = 0) -> list:
+    """The successful demos among seeds first_seed .. first_seed + count - 1 (recorded when missing)."""
+    if count == 0:
+        return []
+    collect(task, count, first_seed=first_seed, root=root, quiet=True)
+    store = DemoStore(task, task_version(tasks.env_class(task)), root)
+    return [ep for s in range(first_seed, first_seed + count) if (ep := store.read(s)).success]
+
+
+def fill_demos(stack: Stack, replay: PrioritizedReplayBuffer, episodes: list, rng: np.random.Generator,
+               env=None) -> int:
+    """Add every demo's planned transitions to the replay; returns how many."""
+    added = 0
+    for ep in episodes:
+        plan = augment.plan_episode(ep, augment_config(stack.config), rng)
+        rows, terminal, timeout = augment.demo_rows(stack, ep, plan, env)
+        replay.add(rows, terminal, timeout)
+        added += len(plan)
+    return added
+
+
+# -- online episodes ----------------------------------------------------------------------------------
+class OnlineRunner:
+    """Steps one env with the stack: observe (active) -> act -> auxiliary rewards -> replay rows.
+
+    The next-state fields of step t are step t + 1's inputs; the last step of an episode takes them from
+    `Stack.preview` of the final observation (the camera stays where it is).
+    """
+
+    def __init__(self, env, stack: Stack, seeds: Iterator[int], deterministic: bool = True):
+        self.env, self.stack, self.seeds, self.deterministic = env, stack, seeds, deterministic
+        cfg = stack.config
+        self.occupancy = OccupancyConfig(stride=cfg.occupancy_stride, samples=cfg.occupancy_samples)
+        self.obs, self.pending, self.steps = None, None, 0
+        self.episodes, self.successes = 0, deque(maxlen=SUCCESS_WINDOW)
+        self.episode_log: dict | None = None
+
+    def step(self) -> list[tuple[dict, torch.Tensor, torch.Tensor]]:
+        """One act step (after its observe step); returns the replay rows completed by it (0, 1 or 2)."""
+        stack, cfg = self.stack, self.stack.config
+        if self.obs is None:
+            self.obs, _ = self.env.reset(seed=next(self.seeds))
+            stack.reset()
+            self.pending, self.steps = None, 0
+        obs_t = self.obs
+        obs_v = obs_t
+        if stack.active:
+            view = stack.act(obs_t, self.deterministic).action
+            obs_v, *_ = self.env.step({"view": view})
+        pose = stack.act(obs_v, self.deterministic).action
+        rows, roi = dict(stack.step_rows), stack.roi
+        done = []
+        if self.pending is not None:
+            done.append(self._finish(self.pending, rows))
+        obs_n, _, terminated, truncated, info = self.env.step({"pose": pose})
+        self.steps += 1
+        truncated = truncated | (self.steps >= ActiveCameraEnv.MAX_STEPS)
+        nbv_aux, nbp_aux = self.aux_rewards(obs_t, obs_v, obs_n, roi, info)
+        n, p = stack.nbv.layer_config.name, stack.nbp.layer_config.name
+        success = info["success"].float().cpu()
+        self.pending = ({**{k: v.cpu() for k, v in rows.items()}, "reward": augment.TERMINAL_REWARD * success,
+                         f"{n}_aux_reward": nbv_aux.cpu(), f"{p}_aux_reward": nbp_aux.cpu()},
+                        terminated.cpu(), truncated.cpu() & ~terminated.cpu())
+        if bool(terminated[0] | truncated[0]):
+            done.append(self._finish(self.pending, None, stack.preview(obs_n)))
+            self.episodes += 1
+            self.successes.append(float(success[0]))
+            self.episode_log = {"train/episode_success": float(success[0]), "train/episode_length": self.steps,
+                                "train/execution_failure": float(info["fail"][0])}
+            self.obs, self.pending = None, None
+        else:
+            self.obs = obs_n
+        return done
+
+    def _finish(self, pending, next_rows: dict | None, preview: dict | None = None):
+        """A pending row with its next-state fields from the next step's rows (or a preview)."""
+        row, terminal, timeout = pending
+        row = dict(row)
+        for layer in (self.stack.nbv, self.stack.nbp):
+            n = layer.layer_config.name
+            for part in ("voxels", "proprio"):
+                key = f"{n}_next_{part}"
+                row[key] = (next_rows[f"{n}_{part}"] if next_rows is not None else preview[key]).cpu()
+        return row, terminal, timeout
+
+    def aux_rewards(self, obs_t, obs_v, obs_n, roi, info) -> tuple[torch.Tensor, torch.Tensor]:
+        """(r_e + r_i, r_i) of one step; zeros without auxiliary rewards."""
+        stack, cfg = self.stack, self.stack.config
+        zeros = torch.zeros(roi.shape[0])
+        if not cfg.aux_rewards:
+            return zeros, zeros
+        bounds = stack.nbv.bounds(1)[0].cpu()
+        roi = roi.cpu()
+        after = augment.obs_logodds(obs_v, stack.cameras, bounds, self.occupancy).cpu()
+        nonempty = rewards.roi_nonempty(after, bounds, roi, cfg.roi_size, cfg.occupied_probability)
+        executed = info["execution_status"].cpu() == Status.REACHED
+        r_i = rewards.interaction_reward(executed, obs_n["extra"]["tcp_pose"][:, :3].cpu().float(), roi, nonempty,
+                                         cfg.reach_reward, cfg.reach_radius)
+        r_e = zeros
+        if cfg.choose_view:
+            before = augment.obs_logodds(obs_t, stack.cameras, bounds, self.occupancy).cpu()
+            r_e = rewards.entropy_reward(rewards.roi_view_entropy(before, bounds, roi, cfg.roi_size),
+                                         rewards.roi_view_entropy(after, bounds, roi, cfg.roi_size), cfg.entropy_k)
+        return r_e + r_i, r_i
+
+
+# -- run directory -----------------------------------------------------------------------------------
+def _atomic_text(path: Path, text: str) -> None:
+    """Write text to path via a temporary file and rename."""
+    tmp = path.with_name(path.name + ".tmp")
+    tmp.write_text(text)
+    os.replace(tmp, path)
+
+
+def save_checkpoint(run_dir: Path, stack: Stack, counters: dict, replay_rng: np.random.Generator) -> None:
+    """Both layers, the torch RNG and (metadata) counters + replay RNG state, in one atomically replaced file."""
+    tensors = {k: v.detach().contiguous().cpu() for k, v in stack.state_dict().items()}
+    tensors["rng.torch"] = torch.get_rng_state()
+    meta = {"trainer": json.dumps({**counters, "replay_rng": replay_rng.bit_generator.state})}
+    tmp = run_dir / (CHECKPOINT + ".tmp")
+    save_file(tensors, str(tmp), metadata=meta)
+    os.replace(tmp, run_dir / CHECKPOINT)
+
+
+def read_checkpoint(run_dir: Path) -> tuple[dict[str, torch.Tensor], dict]:
+    """Tensors and trainer state of a run's checkpoint."""
+    path = Path(run_dir) / CHECKPOINT
+    with safe_open(str(path), framework="pt") as f:
+        meta = json.loads(f.metadata()["trainer"])
+    return load_file(str(path)), meta
+
+
+class MetricsLog:
+    """Appends metrics rows to `metrics.jsonl` (and wandb when enabled); only this class writes logs."""
+
+    def __init__(self, run_dir: Path, keep_until: int | None, wandb_run=None):
+        self.path, self.wandb = run_dir / "metrics.jsonl", wandb_run
+        if keep_until is not None and self.path.exists():
+            rows = [r for r in (json.loads(x) for x in self.path.read_text().splitlines() if x.strip())
+                    if r.get("update", 0) <= keep_until]
+            _atomic_text(self.path, "".join(json.dumps(r) + "\n" for r in rows))
+        elif keep_until is None and self.path.exists():
+            self.path.unlink()
+        self.file = open(self.path, "a")
+
+    def write(self, row: dict) -> None:
+        """Append one row (NaN written as null)."""
+        row = {k: (None if isinstance(v, float) and math.isnan(v) else v) for k, v in row.items()}
+        self.file.write(json.dumps(row) + "\n")
+        self.file.flush()
+        if self.wandb is not None:
+            self.wandb.log({k: v for k, v in row.items() if k != "update" and v is not None}, step=row["update"])
+
+    def close(self) -> None:
+        """Close the file and finish the wandb run."""
+        self.file.close()
+        if self.wandb is not None:
+            self.wandb.finish()
+
+
+def _wandb_run(run_dir: Path, name: str, config: dict):
+    """A wandb run: online when logged in, else offline; `WANDB_MODE` (e.g. disabled) wins."""
+    import wandb
+
+    logged_in = bool(os.environ.get("WANDB_API_KEY")) or "api.wandb.ai" in (
+        (Path.home() / ".netrc").read_text() if (Path.home() / ".netrc").exists() else "")
+    mode = os.environ.get("WANDB_MODE") or ("online" if logged_in else "offline")
+    return wandb.init(project="ota-skill", name=name, id=name.replace("/", "_"), dir=str(run_dir), config=config,
+                      mode=mode, resume="allow")
+
+
+# -- the trainer -------------------------------------------------------------------------------------
+def train(task: str, method: str, seed: int = 0, profile: str = "quick", run_dir: str | Path | None = None,
+          resume: bool = False, use_wandb: bool = False, demo_root: str | Path = DEFAULT_ROOT,
+          device: str | None = None, progress: bool = True,
+          callback: Callable[[str, dict], None] | None = None) -> Path:
+    """Train `method` on `task`; returns the run directory (see the module docstring).
+
+    `callback(event, counters)` is called after every update (`"update"`) and checkpoint
+    (`"checkpoint"`); an exception it raises stops the run (tests use it to simulate a kill).
+    """
+    tasks.env_id(task)
+    cfg = resolve(method, profile)
+    prof = PROFILES[profile]
+    name = f"{task}__{cfg.name}__{seed}__{profile}"
+    run_dir = Path(run_dir or Path("runs") / name)
+    run_dir.mkdir(parents=True, exist_ok=True)
+    resolved = {"task": task, "method": cfg.name, "seed": seed, "profile": profile,
+                "demo_version": task_version(tasks.env_class(task)), "config": cfg.to_dict()}
+    has_checkpoint = (run_dir / CHECKPOINT).exists()
+    if has_checkpoint and not resume:
+        raise FileExistsError(f"{run_dir} already holds a run: pass resume=True (--resume) or another run_dir")
+    if resume and has_checkpoint:
+        saved = json.loads((run_dir / "config.json").read_text())
+        if saved != resolved:
+            raise ValueError(f"{run_dir}: the saved config differs from this one; cannot resume")
+    _atomic_text(run_dir / "config.json", json.dumps(resolved, indent=1))
+
+    # Seeding: once, here.
+    torch.manual_seed(seed)
+    demo_rng, replay_rng = (np.random.default_rng([seed, k]) for k in (1, 2))
+    device = device or default_device()
+
+    stack = Stack(cfg)
+    stack.build(training=True, device=device)
+    replay = PrioritizedReplayBuffer(stack.replay_elements(), cfg.replay_capacity, cfg.replay_alpha,
+                                     cfg.replay_beta, rng=replay_rng)
+    episodes = demo_episodes(task, cfg.demos, demo_root)
+    env = make_env(task, cfg.camera_set) if (cfg.online or not cfg.active) else None
+    demo_count = fill_demos(stack, replay, episodes, demo_rng, env)
+    counters = {"updates": 0, "episodes": 0, "online_transitions": 0, "env_episode": 0, "demo_transitions": demo_count,
+                "successes": [], "wall_s": 0.0}
+    if resume and has_checkpoint:
+        tensors, meta = read_checkpoint(run_dir)
+        torch.set_rng_state(tensors.pop("rng.torch"))
+        stack.load_state_dict(tensors)
+        replay_rng.bit_generator.state = meta.pop("replay_rng")
+        counters.update(meta)
+    base_seed = TRAIN_SEED_OFFSET * (seed + 1)
+    seeds = (base_seed + k for k in range(counters["env_episode"], 10**9))
+    runner = OnlineRunner(env, stack, seeds, deterministic=cfg.explore_std == 0) if cfg.online else None
+    if runner is not None:
+        runner.successes.extend(counters["successes"])
+        runner.episodes = counters["episodes"]
+
+    wandb_run = _wandb_run(run_dir, name, resolved) if use_wandb else None
+    log = MetricsLog(run_dir, counters["updates"] if resume and has_checkpoint else None, wandb_run)
+    bar = None
+    if progress:
+        from tqdm import tqdm
+        bar = tqdm(total=cfg.updates, initial=counters["updates"], desc=name, unit="upd", dynamic_ncols=True)
+    start = time.time() - counters["wall_s"]
+    try:
+        while counters["updates"] < cfg.updates:
+            # Online data first, while the replay is short of warm-up or above the replay ratio.
+            while runner is not None and (len(replay) < cfg.warmup or cfg.batch_size * (counters["updates"] + 1)
+                                          > cfg.replay_ratio * max(counters["online_transitions"], 1)):
+                started = runner.obs is None
+                for row, terminal, timeout in runner.step():
+                    replay.add(row, terminal, timeout)
+                    counters["online_transitions"] += 1
+                counters["env_episode"] += started
+                if runner.episode_log is not None:
+                    counters["episodes"] = runner.episodes
+                    counters["successes"] = list(runner.successes)
+                    log.write({"update": counters["updates"], "episode": runner.episodes, **runner.episode_log})
+                    runner.episode_log = None
+            if len(replay) < cfg.warmup:
+                raise RuntimeError(f"{cfg.name}: {len(replay)} transitions (< warmup {cfg.warmup}) and no online episodes")
+            batch = replay.sample(cfg.batch_size)
+            logs = stack.update(counters["updates"], batch)
+            if stack.priorities is not None:
+                replay.update_priorities(batch["indices"], stack.priorities.detach().cpu())
+            counters["updates"] += 1
+            counters["wall_s"] = time.time() - start
+            rate = float(np.mean(counters["successes"])) if counters["successes"] else math.nan
+            if counters["updates"] % prof.log_every == 0 or counters["updates"] == cfg.updates:
+                log.write({"update": counters["updates"], "episode": counters["episodes"],
+                           "train/online_transitions": counters["online_transitions"], "train/replay": len(replay),
+                           "train/success_rate": rate, "train/wall_s": counters["wall_s"], **logs})
+            if bar is not None:
+                bar.update(1)
+                bar.set_postfix(episodes=counters["episodes"], success=f"{rate:.2f}")
+            if callback is not None:
+                callback("update", dict(counters))
+            if counters["updates"] % prof.checkpoint_every == 0 or counters["updates"] == cfg.updates:
+                counters["finished"] = counters["updates"] == cfg.updates
+                save_checkpoint(run_dir, stack, counters, replay_rng)
+                if callback is not None:
+                    callback("checkpoint", dict(counters))
+        if not (run_dir / CHECKPOINT).exists():
+            save_checkpoint(run_dir, stack, {**counters, "finished": True}, replay_rng)
+    finally:
+        if bar is not None:
+            bar.close()
+        log.close()
+        if env is not None:
+            env.close()
+    return run_dir
+
+
+def load_policy(run_dir: str | Path, device: str | None = None) -> Policy:
+    """The greedy `Policy` of a trained run (its last checkpoint), for the evaluation protocol."""
+    run_dir = Path(run_dir)
+    resolved = json.loads((run_dir / "config.json").read_text())
+    stack = Stack(MethodConfig.from_dict(resolved["config"]))
+    stack.build(training=False, device=device or default_device())
+    tensors, meta = read_checkpoint(run_dir)
+    stack.load_state_dict({k: v for k, v in tensors.items() if ".online." in k})
+    return Policy(stack, {k: resolved[k] for k in ("task", "method", "seed", "profile")}
+                  | {"updates": meta["updates"], "finished": bool(meta.get("finished"))})
+
+
+# -- demo-action accuracy ----------------------------------------------------------------------------
+@torch.no_grad()
+def keyframe_accuracy(policy: Policy, task: str, seeds: list[int], root=DEFAULT_ROOT) -> dict[str, float]:
+    """How often the greedy layers reproduce the keyframe actions of demos `seeds` (raw transitions, no jitter).
+
+    NBP: its input is the post-NBV keyframe view cropped around the true target's depth-0 voxel; scored are
+    the position voxel (exact and within one voxel per axis), each rotation bin, all three, and the gripper.
+    Depth 0: the ROI voxel (exact / within one) and, with viewpoint heads, the viewpoint bins. Chance = one
+    uniform guess.
+    """
+    stack = policy.stack
+    cfg = replace(stack.config, augmentation=False, roi_jitter=0.0, aux_rewards=False)
+    env = None if stack.active else make_env(task, cfg.camera_set)
+    hits: dict[str, list[torch.Tensor]] = {}
+    probe = Stack(cfg)
+    probe.nbv, probe.nbp = stack.nbv, stack.nbp
+    for ep in demo_episodes(task, len(seeds), root, first_seed=min(seeds)):
+        if ep.seed not in seeds:
+            continue
+        plan = augment.plan_episode(ep, augment_config(cfg), np.random.default_rng(0))
+        rows, _, _ = augment.demo_rows(probe, ep, plan, env)
+        for layer in (stack.nbv, stack.nbp):
+            n = layer.layer_config.name
+            q_map, head_q = layer.layer.online(rows[f"{n}_voxels"].to(layer.layer.device, torch.float32),
+                                               rows[f"{n}_proprio"].to(layer.layer.device))
+            index, bins = losses.argmax_voxel(q_map).cpu(), losses.argmax_heads(head_q, layer.layer_config.head_bins).cpu()
+            label_index, label_bins = rows[f"{n}_voxel_index"], rows[f"{n}_head_bins"]
+            hits.setdefault(f"{n}/voxel", []).append((index == label_index).all(-1))
+            hits.setdefault(f"{n}/voxel_within_1", []).append(((index - label_index).abs() <= 1).all(-1))
+            for k, head in enumerate(layer.layer_config.head_names):
+                hits.setdefault(f"{n}/{head}", []).append(bins[:, k] == label_bins[:, k])
+            if n == stack.nbp.layer_config.name:
+                hits.setdefault(f"{n}/rotation", []).append((bins[:, :3] == label_bins[:, :3]).all(-1))
+    if env is not None:
+        env.close()
+    out = {k: float(torch.cat(v).float().mean()) for k, v in hits.items()}
+    s = stack.nbp.layer_config.voxel_size
+    out["chance/voxel"], out["chance/voxel_within_1"] = 1 / s**3, (3 / s) ** 3
+    r = stack.nbp.layer_config.head_bins[0]
+    out["chance/rot_axis"], out["chance/rotation"], out["chance/gripper"] = 1 / r, 1 / r**3, 0.5
+    out["transitions"] = float(len(torch.cat(hits[f"{stack.nbp.layer_config.name}/voxel"])))
+    return out
+
+
+def main(argv=None) -> int:
+    p = argparse.ArgumentParser(prog="python -m ota_skill.train", description=__doc__.splitlines()[0])
+    p.add_argument("--task", required=True, help=f"one of {', '.join(tasks.TASK_IDS)}")
+    p.add_argument("--method", required=True, help="a baselines/<method>.json name (ota_skill.names)")
+    p.add_argument("--seed", type=int, default=0, help="run seed (default 0)")
+    p.add_argument("--profile", default="quick", choices=sorted(PROFILES), help="scale (default quick)")
+    p.add_argument("--run-dir", default=None, help="run directory (default runs/<task>__<method>__<seed>__<profile>)")
+    p.add_argument("--resume", action="store_true", help="continue the run in --run-dir from its checkpoint")
+    p.add_argument("--wandb", action="store_true", help="also log to wandb (offline unless logged in)")
+    p.add_argument("--demo-dir", default=str(DEFAULT_ROOT), help="demo cache (default %(default)s)")
+    p.add_argument("--device", default=None, help="torch device (default cuda if available, else cpu)")
+    p.add_argument("--threads", type=int, default=None, help="torch CPU threads (default torch's)")
+    p.add_argument("--accuracy", default=None, metavar="A-B",
+                   help="after training, score the keyframe actions of demo seeds A..B; writes accuracy.json")
+    args = p.parse_args(argv)
+    if args.threads:
+        torch.set_num_threads(args.threads)
+    try:
+        run_dir = train(args.task, args.method, args.seed, args.profile, args.run_dir, args.resume, args.wandb,
+                        args.demo_dir, args.device)
+    except (ValueError, FileExistsError) as e:
+        p.error(str(e))
+    print(f"run: {run_dir}")
+    if args.accuracy:
+        lo, hi = (int(x) for x in args.accuracy.split("-"))
+        acc = keyframe_accuracy(load_policy(run_dir, args.device), args.task, list(range(lo, hi + 1)), args.demo_dir)
+        _atomic_text(run_dir / "accuracy.json", json.dumps(acc, indent=1))
+        print(json.dumps(acc, indent=1))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
