@@ -60,13 +60,13 @@ def test_same_seed_same_scene(env):
 def test_spawn_within_ranges(env):
     u = env.unwrapped
     (xlo, ylo), (xhi, yhi) = UnplugChargerEnv.SPAWN_XY
-    ylo_yaw, yhi_yaw = UnplugChargerEnv.YAW_RANGE
+    yaw_lo, yaw_hi = UnplugChargerEnv.YAW_RANGE
     for seed in range(5):
         env.reset(seed=seed)
         p, q = u.panel.pose.p[0], u.panel.pose.q[0]
         yaw = 2 * torch.atan2(q[3], q[0])
         assert xlo <= p[0] <= xhi and ylo <= p[1] <= yhi
-        assert ylo_yaw - 1e-5 <= yaw <= yhi_yaw + 1e-5
+        assert yaw_lo - 1e-5 <= yaw <= yaw_hi + 1e-5
 
 
 def test_evaluate_shapes(env):

@@ -6,15 +6,17 @@ block) is plugged into the socket's recess on the robot side. The robot grasps t
 body from above and outside and pulls it straight out.
 
 **Occlusion.** The ``front`` camera stands at the far end of the table and sees the back of
-the panel: the panel (``PANEL_HALF``) is wide and tall enough that the charger and the
-socket are hidden behind it over the whole yaw range. ``overhead`` sees the charger's top
-next to the thin panel; the wrist sees the charger once the hand faces the socket.
+the panel: the panel (``PANEL_HALF``) is wide and tall enough that the charger, the socket
+and most of the space in front of them are hidden behind it over the whole yaw range.
+``overhead`` sees the charger's top next to the thin panel; the wrist sees the charger once
+the hand faces the socket.
 
 **Randomizations.** Panel centre uniform in ``SPAWN_XY``; yaw about z uniform in
 ``YAW_RANGE`` (RLBench's base_rotation_bounds, +-pi/4). RLBench spawns the base anywhere in
-its workspace boundary; this port narrows it so the panel stays clear of the Panda's rest
-pose and of the straight path from there to the pre-grasp (wider, the panel's corner swings
-into that path at large |y| and yaw).
+its workspace boundary; this port narrows it: the tall panel must stand beyond the Panda's
+rest hand at any yaw (x >= 0.19 m; closer, its corner swings into the hand), the pitched
+grasp must stay within reach and the straight path from the rest pose to the pre-grasp must
+miss the panel's corner (wider in y it does not at large yaw).
 
 **Variations.** One (RLBench has one).
 
@@ -25,11 +27,22 @@ outward axis (socket frame -x) it reaches 0.05 m out of the face, where the 0.02
 clear of the recess; the port chose these extents (RLBench's sensor lives in its .ttm). No
 ``NothingGrasped``: RLBench does not require it.
 
+**Differences from RLBench.** RLBench's socket and charger live in its binary scene file;
+here the panel is built from boxes around a rectangular recess and the charger is a box body
+with one plug block (no prongs), held in the recess by contact alone (0.5 mm clearance). The
+demo grasps the charger from above and outside, pitched ``GRASP_PITCH`` below horizontal: a
+level approach needs the Panda's wrist past its joint limits near zero yaw, and a vertical
+one drives the hand's camera into the panel. The spawn region is narrowed (above) and the
+success box is the port's choice.
+
 **Demo keyframes.** pre-grasp above and in front of the charger; grasp its body (the tool
 pitched ``GRASP_PITCH`` below horizontal, fingers closing horizontally across the body); pull
 out by ``PULL_DISTANCE``. Demo viewpoints are computed: the ray from the
-charger along the socket's outward normal, tilted up by ``VIEW_ELEVATION``, meets the
-hemisphere (clipped to the grid's azimuth range, which leaves out the robot side).
+charger along the panel's face (``VIEW_AZIMUTH`` from the outward normal, to the panel's +y
+side), tilted up by ``VIEW_ELEVATION``, meets the hemisphere. From the robot side (which the
+grid leaves out anyway) the hand would hide the charger; side-on, the charger stands out of
+the face in plain view. A scan of grid viewpoints over recorded demos gave this side the
+lowest ROI entropy (the -y side and views nearer the normal scored worse).
 """
 
 from __future__ import annotations
@@ -50,7 +63,7 @@ from ota_skill.sim.poses import pose7, rotate, tool_quat, yaw_quat
 class UnplugChargerEnv(ActiveCameraEnv):
     """Pull a charger out of a socket that faces the robot and is hidden from the front camera."""
 
-    PANEL_HALF = (0.02, 0.13, 0.13)
+    PANEL_HALF = (0.02, 0.13, 0.17)
     """Wall panel half sizes (m): thickness, width, height; it stands on the table."""
     SOCKET_HEIGHT = 0.10
     """Height of the socket recess centre above the table (m)."""
@@ -75,7 +88,7 @@ class UnplugChargerEnv(ActiveCameraEnv):
     GRASP_PITCH = math.radians(60.0)
     """The grasp approaches the socket from above and outside, this far below horizontal (rad): a level
     approach needs the Panda's wrist past its limits near zero yaw, a vertical one hits the panel."""
-    SPAWN_XY = ((0.10, -0.12), (0.18, 0.12))
+    SPAWN_XY = ((0.19, -0.12), (0.25, 0.12))
     """(low, high) of the panel centre (x, y) (m)."""
     YAW_RANGE = (-math.pi / 4, math.pi / 4)
     """(low, high) of the panel yaw about z (rad), RLBench's base_rotation_bounds."""
@@ -85,8 +98,10 @@ class UnplugChargerEnv(ActiveCameraEnv):
     """Pre-grasp stand-off back along the approach from the grasp point (m)."""
     PULL_DISTANCE = 0.10
     """How far the demo pulls the charger out (m)."""
-    VIEW_ELEVATION = math.radians(35.0)
-    """Upward tilt of the demo view ray from the socket's outward normal (rad)."""
+    VIEW_AZIMUTH = math.radians(90.0)
+    """Demo view ray's turn from the socket's outward normal towards the panel's +y side (rad)."""
+    VIEW_ELEVATION = math.radians(40.0)
+    """Upward tilt of the demo view ray (rad)."""
 
     # -- scene --------------------------------------------------------------------------------
     def _load_scene(self, options: dict):
@@ -154,7 +169,8 @@ class UnplugChargerEnv(ActiveCameraEnv):
         grasp = frame.p + out * self.GRASP_OUT
         approach = -out * math.cos(self.GRASP_PITCH) - up * math.sin(self.GRASP_PITCH)
         grasp_q = tool_quat(approach, across)  # fingers close across the body's width
-        view = self.view_towards(grasp, out * math.cos(self.VIEW_ELEVATION) + up * math.sin(self.VIEW_ELEVATION))
+        level = out * math.cos(self.VIEW_AZIMUTH) + across * math.sin(self.VIEW_AZIMUTH)
+        view = self.view_towards(grasp, level * math.cos(self.VIEW_ELEVATION) + up * math.sin(self.VIEW_ELEVATION))
         n = self.num_envs
         opened, closed = torch.ones(n, device=self.device), torch.zeros(n, device=self.device)
         waypoints = [
