@@ -73,7 +73,7 @@ class Profile:
 
 PROFILES: dict[str, Profile] = {
     "paper": Profile("paper"),
-    "quick": Profile("quick", dict(width=16, batch_size=8, updates=150, replay_capacity=2048, replay_ratio=300,
+    "quick": Profile("quick", dict(width=16, batch_size=8, updates=150, replay_capacity=2048, replay_ratio=40,
                                    warmup=16, augment_every_n=2, occupancy_stride=4, occupancy_samples=32),
                      checkpoint_every=50, log_every=10),
     "smoke": Profile("smoke", dict(width=8, dense_feats=32, batch_size=4, updates=6, replay_capacity=256,
@@ -105,10 +105,14 @@ def default_device() -> str:
     return "cuda" if torch.cuda.is_available() else "cpu"
 
 
+TRAIN_OBS_MODE = "rgb+depth"
+"""What training renders: the agents read RGB-D only (segmentation would cost a second picture per camera)."""
+
+
 def make_env(task: str, camera_set: str):
     """A one-env training/rendering env of a task and camera set (CPU rendering without CUDA)."""
     kwargs = {} if torch.cuda.is_available() else {"render_backend": "cpu"}
-    return tasks.make(task, camera_set=camera_set, **kwargs)
+    return tasks.make(task, camera_set=camera_set, obs_mode=TRAIN_OBS_MODE, **kwargs)
 
 
 # -- demos -> replay ----------------------------------------------------------------------------------

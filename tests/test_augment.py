@@ -1,0 +1,114 @@
+"""Viewpoint-aware demo augmentation: transition counts and labels on a demo with known keyframes."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+import torch
+
+from ota_skill.agents.augment import (
+    TERMINAL_REWARD,
+    AugmentConfig,
+    demo_rows,
+    keyframe_pairs,
+    plan_episode,
+    plan_transitions,
+)
+
+# A demo with three waypoints: frame 0 initial; waypoint 0 sweeps over frames 1-4, the camera arrives
+# at 5, the arm at 6; waypoint 1 needs no camera move (7, 8); waypoint 2 sweeps over 9-10 (11, 12).
+STAGES = np.array([0, 1, 1, 1, 1, 1, 2, 1, 2, 1, 1, 1, 2])
+KEYFRAMES = np.array([0, 0, 0, 0, 0, 1, 1, 1, 1, 0, 0, 1, 1], dtype=bool)
+WAYPOINTS = np.array([-1, 0, 0, 0, 0, 0, 0, 1, 1, 2, 2, 2, 2])
+CAMERAS = np.stack([np.array([0.6, 0.1 * i]) for i in range(13)]).astype(np.float32)
+POSES = np.array([[0.1, 0.0, 0.2, 1, 0, 0, 0, 1], [0.1, 0.0, 0.1, 1, 0, 0, 0, 0],
+                  [0.2, 0.1, 0.1, 1, 0, 0, 0, 0]], dtype=np.float32)
+
+
+def plan(config: AugmentConfig, seed: int = 0):
+    return plan_transitions(STAGES, KEYFRAMES, WAYPOINTS, CAMERAS, POSES, config, np.random.default_rng(seed))
+
+
+def test_keyframe_pairs():
+    pairs = keyframe_pairs(STAGES, KEYFRAMES, WAYPOINTS)
+    assert [(p.pre, p.sweep, p.view, p.pose) for p in pairs] == [(0, (1, 2, 3, 4), 5, 6), (6, (), 7, 8),
+                                                                  (8, (9, 10), 11, 12)]
+
+
+@pytest.mark.parametrize("config, count", [
+    # every frame: waypoint 0 starts at 0..5 with 5, 4, 3, 2, 1, 1 post-NBV views; waypoint 1: 2 x 1;
+    # waypoint 2 starts at 8..11 with 3, 2, 1, 1
+    (AugmentConfig(every_n=1), 16 + 2 + 7),
+    # every 2nd frame (pre always): waypoint 0 starts 0, 2, 4 -> 3 + 2 + 1; waypoint 1 starts 6 -> 1;
+    # waypoint 2 starts 8, 10 -> 2 + 1
+    (AugmentConfig(every_n=2), 6 + 1 + 3),
+    (AugmentConfig(enabled=False), 3),    # raw keyframe transitions T only
+    (AugmentConfig(sweeps=False), 3),     # fixed cameras: a sweep frame is the same scene as pre
+])
+def test_transition_count(config, count):
+    assert len(plan(config)) == count
+
+
+def test_labels():
+    config = AugmentConfig(every_n=1)
+    transitions = plan(config)
+    reach = config.roi_jitter * config.crop_half_extent
+    raw_roi = {}
+    for t in transitions:
+        assert t.start <= t.view_frame < t.next_frame
+        np.testing.assert_array_equal(t.view_label, CAMERAS[t.view_frame])
+        np.testing.assert_array_equal(t.pose_label, POSES[t.waypoint])
+        assert np.abs(t.roi_label - POSES[t.waypoint, :3]).max() <= reach
+        assert t.terminal == (t.waypoint == 2) and t.reward == (TERMINAL_REWARD if t.waypoint == 2 else 0.0)
+        assert t.next_frame == (6, 8, 12)[t.waypoint]
+        assert t.next_view_frame == (7, 11, 12)[t.waypoint]
+        if (t.start, t.view_frame) in ((0, 5), (6, 7), (8, 11)):
+            raw_roi[t.waypoint] = t.roi_label
+    for t in transitions:
+        np.testing.assert_array_equal(t.next_roi, raw_roi[min(t.waypoint + 1, 2)])
+    # jitter is independent per transition and reproducible from the generator's seed
+    assert len({tuple(t.roi_label) for t in transitions}) == len(transitions)
+    assert all(np.array_equal(a.roi_label, b.roi_label) for a, b in zip(transitions, plan(config)))
+    assert not np.array_equal(plan(config, seed=1)[0].roi_label, transitions[0].roi_label)
+
+
+def test_bad_layout_is_rejected():
+    with pytest.raises(ValueError, match="waypoint 1"):
+        keyframe_pairs(STAGES, np.where(np.arange(13) == 7, False, KEYFRAMES), WAYPOINTS)
+    with pytest.raises(ValueError, match="every_n"):
+        AugmentConfig(every_n=0)
+
+
+@pytest.fixture(scope="module")
+def press_switch_demo():
+    from ota_skill.train import demo_episodes
+
+    return demo_episodes("press_switch", 1)[0]
+
+
+def test_demo_rows_of_a_recorded_demo(press_switch_demo):
+    from ota_skill.agents.stack import Stack
+    from ota_skill.train import augment_config, resolve
+
+    cfg = resolve("ours", "smoke")
+    stack = Stack(cfg)
+    stack.build(training=True)
+    transitions = plan_episode(press_switch_demo, augment_config(cfg), np.random.default_rng(0))
+    rows, terminal, timeout = demo_rows(stack, press_switch_demo, transitions)
+    t = len(transitions)
+    assert rows["nbv_voxels"].shape == (t, 10, 16, 16, 16) and rows["nbp_next_voxels"].dtype == torch.float16
+    assert terminal.sum() == sum(x.terminal for x in transitions) and not timeout.any()
+    assert (rows["reward"] == torch.tensor([x.reward for x in transitions])).all()
+    # the NBP label decodes back to the demo pose within one voxel (0.3 m / 16) of the crop
+    roi = torch.from_numpy(np.stack([x.roi_label for x in transitions]))
+    views = torch.from_numpy(np.stack([press_switch_demo.frames[x.start].camera for x in transitions]))
+    post = torch.from_numpy(np.stack([x.view_label for x in transitions]))
+    index, bins, centre = stack.encode_roi(roi, post, views)
+    assert torch.equal(index, rows["nbv_voxel_index"]) and torch.equal(bins, rows["nbv_head_bins"])
+    pose = stack.nbp.decode(rows["nbp_voxel_index"], rows["nbp_head_bins"], centre, post)
+    target = torch.from_numpy(np.stack([x.pose_label for x in transitions]))
+    assert (pose[:, :3] - target[:, :3]).abs().max() <= 0.3 / 16
+    assert (pose[:, 7] == target[:, 7]).all()
+    # the crop is occupied somewhere, and the aux rewards are r_i (+0.02 / 0) plus r_e on the NBV side
+    assert (rows["nbp_voxels"][:, 9].flatten(1).amax(-1) > 0).float().mean() > 0.5
+    assert all(r == pytest.approx(0.0) or r == pytest.approx(0.02) for r in rows["nbp_aux_reward"].tolist())

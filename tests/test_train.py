@@ -1,0 +1,202 @@
+"""Method configs, the two-layer stack, and the trainer at the smoke profile (train, load, kill, resume)."""
+
+from __future__ import annotations
+
+import json
+import math
+
+import pytest
+import torch
+
+from ota_skill import names
+from ota_skill.agents.methods import BASELINES_DIR, MethodConfig, load_method
+from ota_skill.agents.stack import Policy, Stack, bc_loss
+from ota_skill.sim.active_env import Phase
+from ota_skill.train import CHECKPOINT, PROFILES, load_policy, main, read_checkpoint, resolve, train
+
+TASK = "press_switch"
+
+
+# -- configs ------------------------------------------------------------------------------------------
+def test_every_method_has_a_config_and_files_match_the_names():
+    files = {p.stem for p in BASELINES_DIR.glob("*.json")}
+    assert set(names.METHODS) <= files and files <= set(names.KNOWN_METHODS)
+    for method in names.KNOWN_METHODS:
+        cfg = load_method(method)
+        assert cfg.name == method and cfg.description
+        if method in names.ABLATIONS:
+            assert (cfg.align, cfg.augmentation, cfg.aux_rewards) == names.ABLATIONS[method]
+        if method in names.DEMO_VARIANTS:
+            assert cfg.demos == names.DEMO_VARIANTS[method]
+
+
+def test_method_switches():
+    ours, rnd, bc, oracle = (load_method(m) for m in ("ours", "random_active", "bc_active", "oracle"))
+    assert ours.active and ours.choose_view and ours.align and ours.augmentation and ours.aux_rewards
+    assert ours.demos == 30 and ours.updates == 40_000 and ours.batch_size == 128 and ours.width == 64
+    assert rnd.nbv_lr == 0 and rnd.nbp_lr == ours.nbp_lr
+    assert bc.loss == "bc" and not bc.online
+    assert oracle.camera_set == "all" and not oracle.choose_view
+    for cams in ("front", "overhead", "wrist", "front_wrist"):
+        c2f = load_method(f"c2f_{cams}")
+        assert c2f.cameras == tuple(cams.split("_")) and not c2f.choose_view and not c2f.aux_rewards
+
+
+def test_config_errors():
+    values = load_method("ours").to_dict()
+    with pytest.raises(ValueError, match="unknown fields"):
+        MethodConfig.from_dict({**values, "learning_rate": 1.0})
+    with pytest.raises(ValueError, match="active camera"):
+        MethodConfig.from_dict({**values, "camera_set": "front"})
+    with pytest.raises(ValueError, match="unknown method"):
+        load_method("nope")
+    with pytest.raises(ValueError, match="unknown profile"):
+        resolve("ours", "nope")
+
+
+def test_profiles_override_scale_only():
+    paper, quick = resolve("ours", "paper"), resolve("ours", "quick")
+    assert paper == load_method("ours")
+    assert quick.width == PROFILES["quick"].overrides["width"] and quick.updates < paper.updates
+    assert (quick.nbv_lr, quick.gamma, quick.tau, quick.replay_alpha) == (paper.nbv_lr, paper.gamma, paper.tau,
+                                                                        paper.replay_alpha)
+    assert resolve("ours", "smoke").demos == PROFILES["smoke"].max_demos
+
+
+# -- the stack ----------------------------------------------------------------------------------------
+def fake_obs(cameras, phase: Phase, n: int = 2, gen=None) -> dict:
+    """A raw ManiSkill-like observation: a flat floor 1 m below each camera looking down."""
+    size = 8
+    k = torch.tensor([[8.0, 0, 4], [0, 8.0, 4], [0, 0, 1]]).expand(n, 3, 3)
+    e = torch.cat([torch.diag(torch.tensor([1.0, -1.0, -1.0])), torch.tensor([[0.0], [0.0], [1.0]])], 1).expand(n, 3, 4)
+    data = {c: {"rgb": torch.randint(0, 255, (n, size, size, 3), dtype=torch.uint8, generator=gen),
+                "depth": torch.full((n, size, size, 1), 1000, dtype=torch.int16)} for c in cameras}
+    param = {c: {"intrinsic_cv": k, "extrinsic_cv": e} for c in cameras}
+    extra = {"tcp_pose": torch.tensor([[0.0, 0.0, 0.3, 0, 1, 0, 0]]).repeat(n, 1),
+             "gripper_open": torch.ones(n), "finger_qpos": torch.full((n, 2), 0.04),
+             "camera": torch.tensor([[0.7, 0.3]]).repeat(n, 1), "phase": torch.full((n,), float(phase))}
+    return {"sensor_data": data, "sensor_param": param, "extra": extra}
+
+
+@pytest.mark.parametrize("method", ["ours", "c2f_front_wrist", "oracle"])
+def test_stack_acts_in_both_phases(method):
+    cfg = resolve(method, "smoke")
+    stack = Stack(cfg)
+    stack.build(training=False)
+    policy = Policy(stack)
+    policy.reset()
+    gen = torch.Generator().manual_seed(0)
+    if cfg.active:
+        view = policy.observe(fake_obs(cfg.cameras, Phase.OBSERVE, gen=gen))
+        assert view.shape == (2, 2) and policy.roi.shape == (2, 3)
+        stack.grid.validate(view)
+        with pytest.raises(RuntimeError, match="observe phase"):
+            policy.act(fake_obs(cfg.cameras, Phase.OBSERVE, gen=gen))
+    else:
+        with pytest.raises(RuntimeError, match="fixed cameras"):
+            policy.observe(fake_obs(cfg.cameras, Phase.OBSERVE, gen=gen))
+    pose = policy.act(fake_obs(cfg.cameras, Phase.ACT, gen=gen))
+    assert pose.shape == (2, 8) and torch.isfinite(pose).all()
+    assert torch.allclose(pose[:, 3:7].norm(dim=-1), torch.ones(2), atol=1e-5)
+    assert ((policy.roi - pose[:, :3]).norm(dim=-1) <= 0.15 * math.sqrt(3) + 1e-4).all()   # inside the ROI crop
+    assert stack.step_rows["nbv_head_bins"].shape == ((2, 2) if cfg.choose_view else (2, 0))
+
+
+def test_bc_loss_known_answer():
+    q_map, head_q = torch.zeros(3, 16, 16, 16), torch.zeros(3, 74)
+    index, bins = torch.tensor([[1, 2, 3]] * 3), torch.tensor([[5, 1]] * 3)
+    expected = (math.log(16 ** 3) + math.log(72) + math.log(2)) / 3
+    assert bc_loss(q_map, head_q, index, bins, (72, 2)).tolist() == pytest.approx([expected] * 3)
+    q_map[:, 1, 2, 3], head_q[:, 5], head_q[:, 73] = 50.0, 50.0, 50.0
+    assert bc_loss(q_map, head_q, index, bins, (72, 2)).max() < 1e-6
+
+
+# -- the trainer --------------------------------------------------------------------------------------
+def rows(run_dir):
+    return [json.loads(x) for x in (run_dir / "metrics.jsonl").read_text().splitlines()]
+
+
+@pytest.fixture(scope="module")
+def ours_run(tmp_path_factory):
+    """One smoke run of Ours, shared by the tests that only read it."""
+    return train(TASK, "ours", 0, "smoke", tmp_path_factory.mktemp("ours") / "run", progress=False)
+
+
+@pytest.mark.parametrize("method", ["ours", "c2f_front", "bc_active", "ours_demos0"])
+def test_smoke_training_leaves_a_loadable_run(method, tmp_path, ours_run):
+    run = ours_run if method == "ours" else train(TASK, method, 0, "smoke", tmp_path / method, progress=False)
+    cfg = resolve(method, "smoke")
+    saved = json.loads((run / "config.json").read_text())
+    assert saved["profile"] == "smoke" and saved["method"] == method and saved["config"] == cfg.to_dict()
+    _, meta = read_checkpoint(run)
+    assert meta["updates"] == cfg.updates and meta["finished"]
+    log = [r for r in rows(run) if "losses/nbp/total" in r or "losses/nbp/bc" in r]
+    assert [r["update"] for r in log] == list(range(1, cfg.updates + 1))
+    if cfg.online:
+        assert meta["online_transitions"] * cfg.replay_ratio >= cfg.batch_size * cfg.updates
+        assert meta["episodes"] >= 1
+    else:
+        assert meta["online_transitions"] == 0
+    policy = load_policy(run)
+    assert policy.meta["method"] == method and policy.camera_set == cfg.camera_set
+    assert not policy.stack.nbp.layer.training
+
+
+def test_policy_drives_the_env(ours_run, make_env):
+    from ota_skill.train import TRAIN_OBS_MODE
+
+    policy = load_policy(ours_run)
+    env = make_env(TASK, camera_set=policy.camera_set, obs_mode=TRAIN_OBS_MODE, render_backend="cpu")
+    obs, _ = env.reset(seed=123)
+    policy.reset()
+    obs, *_ = env.step({"view": policy.observe(obs)})
+    obs, _, terminated, truncated, info = env.step({"pose": policy.act(obs)})
+    assert "success" in info and policy.roi.shape == (1, 3)
+
+
+class Kill(Exception):
+    """Stands in for a kill signal."""
+
+
+def test_resume_continues_from_the_checkpoint(tmp_path):
+    run_dir = tmp_path / "run"
+    first = PROFILES["smoke"].checkpoint_every
+
+    def kill_after_first_checkpoint(event, counters):
+        if event == "update" and counters["updates"] == first + 1:
+            raise Kill
+
+    with pytest.raises(Kill):
+        train(TASK, "ours", 0, "smoke", run_dir, progress=False, callback=kill_after_first_checkpoint)
+    _, meta = read_checkpoint(run_dir)
+    assert meta["updates"] == first and not meta["finished"]
+    assert max(r["update"] for r in rows(run_dir)) == first + 1     # one update logged after the checkpoint
+    with pytest.raises(FileExistsError):
+        train(TASK, "ours", 0, "smoke", run_dir, progress=False)
+    seen = []
+    train(TASK, "ours", 0, "smoke", run_dir, resume=True, progress=False,
+          callback=lambda event, c: seen.append(c["updates"]) if event == "update" else None)
+    total = resolve("ours", "smoke").updates
+    assert seen == list(range(first + 1, total + 1))                 # continued, not restarted
+    log = [r["update"] for r in rows(run_dir) if "losses/nbp/total" in r]
+    assert log == list(range(1, total + 1))                          # the lost update is logged once
+    assert read_checkpoint(run_dir)[1]["finished"]
+
+
+def test_resume_refuses_another_config(tmp_path):
+    run_dir = train(TASK, "bc_active", 0, "smoke", tmp_path / "run", progress=False)
+    with pytest.raises(ValueError, match="differs"):
+        train(TASK, "bc_active", 1, "smoke", run_dir, resume=True, progress=False)
+
+
+def test_cli_rejects_an_unknown_method(capsys):
+    with pytest.raises(SystemExit):
+        main(["--task", TASK, "--method", "nope", "--profile", "smoke"])
+    assert "unknown method" in capsys.readouterr().err
+
+
+def test_checkpoint_holds_no_pickled_code(tmp_path):
+    run_dir = train(TASK, "bc_active", 0, "smoke", tmp_path / "run", progress=False)
+    assert (run_dir / CHECKPOINT).read_bytes()[:8] != b"\x80\x04\x95"   # not a pickle
+    tensors, _ = read_checkpoint(run_dir)
+    assert all(isinstance(v, torch.Tensor) for v in tensors.values())
