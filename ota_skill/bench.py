@@ -54,9 +54,10 @@ class Run:
 
     def run_id(self) -> str:
         """Hash of everything that determines this run's result."""
-        from ota_skill.train import method_config_json
-        blob = json.dumps([self.method, method_config_json(self.method), self.task, self.seed, self.profile,
-                           self.episodes, __version__, task_version(tasks.env_class(self.task))])
+        from ota_skill.train import resolve
+        blob = json.dumps([self.method, resolve(self.method, self.profile).to_dict(), self.task, self.seed,
+                           self.profile, self.episodes, __version__, task_version(tasks.env_class(self.task))],
+                          sort_keys=True, default=str)
         return hashlib.sha256(blob.encode()).hexdigest()[:12]
 
     def run_dir(self, root: Path) -> Path:
@@ -72,15 +73,24 @@ def device_name() -> str:
     return f"cpu: {os.cpu_count()} cores"
 
 
-def execute(run: Run, runs_root: str) -> tuple[list[dict], list[dict]]:
+def trained(run_dir: Path) -> bool:
+    """Whether a run directory holds a finished training run."""
+    from ota_skill.train import CHECKPOINT, read_checkpoint
+    return (run_dir / CHECKPOINT).exists() and bool(read_checkpoint(run_dir)[1].get("finished"))
+
+
+def execute(run: Run, runs_root: str, use_wandb: bool = False) -> tuple[list[dict], list[dict]]:
     """Train (or resume / reuse) and evaluate one run; returns its results and viewpoint rows."""
-    from ota_skill.train import load_policy, train
-    run_dir = train(run.task, run.method, run.seed, run.profile, run.run_dir(Path(runs_root)), resume=True)
-    policy, budget = load_policy(run_dir)
+    from ota_skill.train import load_policy, resolve, train
+    run_dir = run.run_dir(Path(runs_root))
+    if not trained(run_dir):
+        train(run.task, run.method, run.seed, run.profile, run_dir, resume=True, use_wandb=use_wandb, progress=False)
+    policy = load_policy(run_dir)
     records = evaluate(policy, run.task, run.seed, run.episodes)
     key = dict(method=run.method, task=run.task, seed=run.seed, profile=run.profile)
-    row = leaderboard.result_row(summarise(records), episodes=run.episodes, updates=budget["updates"],
-                                 demos=budget["demos"], device=device_name(), run_id=run.run_id(), **key)
+    row = leaderboard.result_row(summarise(records), episodes=run.episodes, updates=policy.meta["updates"],
+                                 demos=resolve(run.method, run.profile).demos, device=device_name(),
+                                 run_id=run.run_id(), **key)
     return [row], leaderboard.viewpoint_rows(records, **key)
 
 
@@ -127,6 +137,13 @@ def finished_ids(results: Path) -> set[str]:
     return set(leaderboard.read_results(results)["run_id"])
 
 
+def write_rows(results: Path, rows: list[dict], views: list[dict]) -> None:
+    """Upsert one run's result rows, and its viewpoint rows when it chose viewpoints."""
+    leaderboard.upsert_rows(results, rows)
+    if views:
+        leaderboard.upsert_viewpoints(results.with_name("viewpoints.csv"), views)
+
+
 def main(argv=None) -> int:
     p = argparse.ArgumentParser(prog="python -m ota_skill.bench", description=__doc__.splitlines()[0])
     p.add_argument("--all", action="store_true", help="every method in baselines/ on every task")
@@ -149,7 +166,6 @@ def main(argv=None) -> int:
     if args.wandb:
         import os
         os.environ.setdefault("WANDB_MODE", "offline")
-        os.environ["OTA_WANDB"] = "1"
     results = Path(args.results)
     if args.submission:
         from ota_skill.submissions import SubmissionError
@@ -160,8 +176,7 @@ def main(argv=None) -> int:
         except SubmissionError as e:
             print(f"bench: {e}", file=sys.stderr)
             return 2
-        leaderboard.upsert_rows(results, rows)
-        leaderboard.upsert_viewpoints(results.with_name("viewpoints.csv"), views)
+        write_rows(results, rows, views)
     else:
         if not (args.all or args.tasks or args.methods):
             p.error("say what to run: --all, --tasks and/or --methods, or --submission")
@@ -177,8 +192,7 @@ def main(argv=None) -> int:
               f"estimated {est / 60:.0f} min", flush=True)
         t0 = time.time()
         for rows, views in tqdm(run_all(todo, args), total=len(todo), desc="runs", unit="run"):
-            leaderboard.upsert_rows(results, rows)
-            leaderboard.upsert_viewpoints(results.with_name("viewpoints.csv"), views)
+            write_rows(results, rows, views)
         print(f"bench: {len(todo)} runs in {(time.time() - t0) / 60:.1f} min")
     md = leaderboard.render(results, results.parent)
     print(md.read_text().split("\n## ", 2)[1] if "\n## " in md.read_text() else md.read_text())
@@ -189,13 +203,13 @@ def run_all(runs: list[Run], args):
     """Yield each run's rows as it finishes, locally in order or as Ray tasks."""
     if args.executor == "local":
         for run in runs:
-            yield execute(run, args.runs)
+            yield execute(run, args.runs, args.wandb)
         return
     import ray
     ray.init(address=args.ray_address, ignore_reinit_error=True, log_to_driver=False)
     gpus = 1 if args.profile == "paper" and torch.cuda.is_available() else 0
     remote = ray.remote(num_cpus=1, num_gpus=gpus)(execute)
-    pending = [remote.remote(run, str(Path(args.runs).resolve())) for run in runs]
+    pending = [remote.remote(run, str(Path(args.runs).resolve()), args.wandb) for run in runs]
     while pending:
         ready, pending = ray.wait(pending, num_returns=1)
         yield ray.get(ready[0])

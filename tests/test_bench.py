@@ -1,0 +1,43 @@
+"""The benchmark end to end on the smoke profile (issue 5's CI check), its plan and its reuse of finished runs."""
+
+import pytest
+
+from ota_skill.bench import main as bench_main
+from ota_skill.leaderboard import read_results, read_viewpoints
+
+METHODS = "ours,c2f_front,random_active"
+
+
+@pytest.fixture(scope="module")
+def smoke_bench(tmp_path_factory):
+    root = tmp_path_factory.mktemp("bench")
+    args = ["--tasks", "press_switch", "--methods", METHODS, "--profile", "smoke", "--seeds", "1",
+            "--episodes", "1", "--results", str(root / "lb" / "results.csv"), "--runs", str(root / "runs")]
+    assert bench_main(args) == 0
+    return root, args
+
+
+def test_smoke_bench_writes_rows_and_tables(smoke_bench):
+    root, _ = smoke_bench
+    rows = read_results(root / "lb" / "results.csv")
+    assert sorted(rows.method) == sorted(METHODS.split(","))
+    assert set(rows.profile) == {"smoke"} and set(rows.episodes) == {1} and not rows.submission.any()
+    assert (rows.updates > 0).all()
+    views = read_viewpoints(root / "lb" / "viewpoints.csv")
+    assert set(views.method) <= {"ours", "random_active"} and len(views) >= 2
+    md = (root / "lb" / "LEADERBOARD.md").read_text()
+    assert "smoke" in md and "Ours" in md and "C2F (front)" in md
+
+
+def test_rerun_reuses_finished_runs(smoke_bench, capsys):
+    root, args = smoke_bench
+    before = read_results(root / "lb" / "results.csv")
+    assert bench_main(args) == 0
+    assert "(3 already finished)" in capsys.readouterr().out
+    assert read_results(root / "lb" / "results.csv").equals(before)
+
+
+def test_unknown_method_is_an_argument_error(capsys):
+    with pytest.raises(SystemExit):
+        bench_main(["--methods", "dqn_plus", "--tasks", "press_switch"])
+    assert "unknown method" in capsys.readouterr().err
