@@ -5,11 +5,12 @@ from __future__ import annotations
 import gymnasium as gym
 from mani_skill.utils.registration import REGISTERED_ENVS
 
-from . import basketball_in_hoop, meat_off_grill, open_drawer, press_switch, unplug_charger  # noqa: F401  (registers the environments)
+from . import basketball_in_hoop, meat_off_grill, meat_on_grill, open_drawer, press_switch, unplug_charger  # noqa: F401  (registers the environments)
 
 TASK_IDS = {
     "basketball_in_hoop": "OTA-BasketballInHoop-v1",
     "meat_off_grill": "OTA-MeatOffGrill-v1",
+    "meat_on_grill": "OTA-MeatOnGrill-v1",
     "open_drawer": "OTA-OpenDrawer-v1",
     "press_switch": "OTA-PressSwitch-v1",
     "unplug_charger": "OTA-UnplugCharger-v1",

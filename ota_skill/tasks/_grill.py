@@ -87,7 +87,10 @@ GRASP_HEIGHT = 0.004
 CLEAR_Y = 0.29
 """Grill-frame y of the tool point where a held chicken is out of the hood (m)."""
 VIEW_ELEVATION = math.radians(30.0)
-"""Upward tilt of the demo view ray from the grill's +x (rad): it looks in at the far opening."""
+"""Upward tilt of the demo view ray that looks in at the hood's far opening (rad)."""
+VIEW_AZIMUTH = math.radians(-30.0)
+"""Turn of that ray about z from the grill's +x towards its outer side (rad): it sees deeper
+under the roof than one straight along the hood."""
 VIEW_OVER_ELEVATION = math.radians(75.0)
 """Upward tilt of the demo view ray from the grill's -y (rad): nearly overhead."""
 
@@ -145,15 +148,15 @@ def in_box(local: torch.Tensor, region) -> torch.Tensor:
     return ((local - c).abs() <= h).all(dim=-1)
 
 
-def approach_local() -> torch.Tensor:
-    """The grasp approach direction in the grill frame (3,): its -y pitched down by APPROACH_PITCH."""
-    return torch.tensor([0.0, -math.cos(APPROACH_PITCH), -math.sin(APPROACH_PITCH)])
+def approach_local(pitch: float = APPROACH_PITCH) -> torch.Tensor:
+    """The grasp approach direction in the grill frame (3,): its -y pitched down by pitch (rad)."""
+    return torch.tensor([0.0, -math.cos(pitch), -math.sin(pitch)])
 
 
-def grasp_quat(grill: Pose) -> torch.Tensor:
+def grasp_quat(grill: Pose, pitch: float = APPROACH_PITCH) -> torch.Tensor:
     """Tool orientation of a meat grasp (N, 4): approach along the grill's -y pitched down by
-    APPROACH_PITCH, fingers closing along the grill's x."""
-    a = approach_local().to(grill.p.device)
+    pitch (rad), fingers closing along the grill's x."""
+    a = approach_local(pitch).to(grill.p.device)
     closing = torch.tensor([1.0, 0.0, 0.0], device=grill.p.device)
     return tool_quat(rotate(grill.q, a), rotate(grill.q, closing))
 
@@ -170,9 +173,11 @@ def down_quat(grill: Pose) -> torch.Tensor:
 
 
 def view_in(grill: Pose) -> torch.Tensor:
-    """Demo view direction (N, 3) onto the grate: the grill's +x tilted up by VIEW_ELEVATION,
-    looking in at the hood's far opening."""
-    d = torch.tensor([math.cos(VIEW_ELEVATION), 0.0, math.sin(VIEW_ELEVATION)], device=grill.p.device)
+    """Demo view direction (N, 3) onto the grate: the grill's +x turned by VIEW_AZIMUTH and
+    tilted up by VIEW_ELEVATION, looking in at the hood's far opening."""
+    c = math.cos(VIEW_ELEVATION)
+    d = torch.tensor([c * math.cos(VIEW_AZIMUTH), c * math.sin(VIEW_AZIMUTH), math.sin(VIEW_ELEVATION)],
+                     device=grill.p.device)
     return rotate(grill.q, d)
 
 
