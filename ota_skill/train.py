@@ -28,6 +28,7 @@ method) and `smoke` (seconds of learning, for tests).
 from __future__ import annotations
 
 import argparse
+import copy
 import json
 import math
 import os
@@ -161,7 +162,7 @@ class OnlineRunner:
 
     def step(self) -> list[tuple[dict, torch.Tensor, torch.Tensor]]:
         """One act step (after its observe step); returns the replay rows completed by it (0, 1 or 2)."""
-        stack, cfg = self.stack, self.stack.config
+        stack = self.stack
         if self.obs is None:
             self.obs, _ = self.env.reset(seed=next(self.seeds))
             stack.reset()
@@ -303,6 +304,7 @@ def train(task: str, method: str, seed: int = 0, profile: str = "quick", run_dir
     `callback(event, counters)` is called after every update (`"update"`) and checkpoint
     (`"checkpoint"`); an exception it raises stops the run (tests use it to simulate a kill).
     """
+    began = time.time()
     tasks.env_id(task)
     cfg = resolve(method, profile)
     prof = PROFILES[profile]
@@ -354,6 +356,8 @@ def train(task: str, method: str, seed: int = 0, profile: str = "quick", run_dir
         from tqdm import tqdm
         bar = tqdm(total=cfg.updates, initial=counters["updates"], desc=name, unit="upd", dynamic_ncols=True)
     start = time.time() - counters["wall_s"]
+    log.write({"update": counters["updates"], "episode": counters["episodes"], "train/setup_s": time.time() - began,
+               "train/demo_transitions": demo_count})
     try:
         while counters["updates"] < cfg.updates:
             # Online data first, while the replay is short of warm-up or above the replay ratio.
@@ -429,8 +433,8 @@ def keyframe_accuracy(policy: Policy, task: str, seeds: list[int], root=DEFAULT_
     cfg = replace(stack.config, augmentation=False, roi_jitter=0.0, aux_rewards=False)
     env = None if stack.active else make_env(task, cfg.camera_set)
     hits: dict[str, list[torch.Tensor]] = {}
-    probe = Stack(cfg)
-    probe.nbv, probe.nbp = stack.nbv, stack.nbp
+    probe = copy.copy(stack)
+    probe.config = cfg
     for ep in demo_episodes(task, len(seeds), root, first_seed=min(seeds)):
         if ep.seed not in seeds:
             continue

@@ -184,7 +184,7 @@ def test_resume_continues_from_the_checkpoint(tmp_path):
 
 
 def test_resume_refuses_another_config(tmp_path):
-    run_dir = train(TASK, "bc_active", 0, "smoke", tmp_path / "run", progress=False)
+    run_dir = train(TASK, "bc_active", 0, "smoke", tmp_path / "run", progress=False, use_wandb=True)  # disabled
     with pytest.raises(ValueError, match="differs"):
         train(TASK, "bc_active", 1, "smoke", run_dir, resume=True, progress=False)
 

@@ -104,7 +104,7 @@ class Stack(Agent):
         base = QAttentionConfig(width=config.width, dense_feats=config.dense_feats, weight_decay=config.weight_decay,
                                 grad_clip=config.grad_clip, tau=config.tau, gamma=config.gamma,
                                 l1_lambda=config.l1_lambda, reward_scale=config.reward_scale,
-                                explore_std=max(config.explore_std, 1e-9))
+                                explore_std=config.explore_std)
         align = config.align and self.active
         if config.choose_view:
             self.nbv = NBVAgent(NBVConfig(scene_bounds=SCENE_BOUNDS, grid=config.viewpoint_grid, align=align,
