@@ -84,16 +84,16 @@ GRASP_BACK = 0.015
 """Tool point behind the chicken's centre, away from the bone (m): the fingers hold the block."""
 GRASP_HEIGHT = 0.004
 """Tool point above the chicken's centre (m): keeps the fingertips off the surface."""
-CLEAR_Y = 0.29
-"""Grill-frame y of the tool point where a held chicken is out of the hood (m)."""
-VIEW_ELEVATION = math.radians(30.0)
-"""Upward tilt of the demo view ray that looks in at the hood's far opening (rad)."""
-VIEW_AZIMUTH = math.radians(-30.0)
-"""Turn of that ray about z from the grill's +x towards its outer side (rad): it sees deeper
-under the roof than one straight along the hood."""
-VIEW_OVER_ELEVATION = math.radians(75.0)
-"""Upward tilt of the demo view ray from the grill's -y (rad): nearly overhead."""
-
+VIEW_IN = (math.radians(20.0), math.radians(-30.0))
+"""(elevation, azimuth from the grill's +x) of the demo view ray under the roof (rad): low, in at
+the hood's far opening and turned towards the outer side, it sees deeper under the roof than
+one straight along the hood."""
+VIEW_BESIDE = (math.radians(30.0), math.radians(30.0))
+"""(elevation, azimuth) of the demo view ray onto the table area beside the hood (rad): from the
+far end, past the hood's open side."""
+VIEW_OVER = (math.radians(75.0), math.radians(-90.0))
+"""(elevation, azimuth) of the demo view ray onto the hood's opening (rad): steeply down from
+beyond the grill's outer side, over the roof; from the robot's side its arm stands in the way."""
 
 def build_grill(scene: ManiSkillScene) -> Actor:
     """The grill as one kinematic body in its frame (see the module docstring)."""
@@ -172,17 +172,10 @@ def down_quat(grill: Pose) -> torch.Tensor:
     return tool_quat(down, rotate(grill.q, torch.tensor([1.0, 0.0, 0.0], device=grill.p.device)))
 
 
-def view_in(grill: Pose) -> torch.Tensor:
-    """Demo view direction (N, 3) onto the grate: the grill's +x turned by VIEW_AZIMUTH and
-    tilted up by VIEW_ELEVATION, looking in at the hood's far opening."""
-    c = math.cos(VIEW_ELEVATION)
-    d = torch.tensor([c * math.cos(VIEW_AZIMUTH), c * math.sin(VIEW_AZIMUTH), math.sin(VIEW_ELEVATION)],
-                     device=grill.p.device)
-    return rotate(grill.q, d)
-
-
-def view_over(grill: Pose) -> torch.Tensor:
-    """Demo view direction (N, 3) onto the hood's opening: steeply down from beyond the grill's
-    outer side (-y), over the roof, where the robot's arm does not stand in the way."""
-    d = torch.tensor([0.0, -math.cos(VIEW_OVER_ELEVATION), math.sin(VIEW_OVER_ELEVATION)], device=grill.p.device)
+def view_ray(grill: Pose, ray: tuple[float, float]) -> torch.Tensor:
+    """World direction (N, 3) of a demo view ray (elevation, azimuth from the grill's +x) (rad):
+    VIEW_IN, VIEW_BESIDE or VIEW_OVER."""
+    elevation, azimuth = ray
+    c = math.cos(elevation)
+    d = torch.tensor([c * math.cos(azimuth), c * math.sin(azimuth), math.sin(elevation)], device=grill.p.device)
     return rotate(grill.q, d)

@@ -6,9 +6,10 @@ the grate under the hood. The robot reaches in through the hood's side that face
 grasps the chicken, takes it out, puts it down on the table area beside the grill and lets go.
 
 **Occlusion.** The roof covers the whole grate, so ``overhead`` sees only the roof. The wrist
-camera looks down at the table in front of the robot at reset, where the grill is out of view,
-and sees under the roof only once the hand stands at the hood's opening. ``front`` (at the far
-end) looks in through the hood's far opening onto the grate.
+camera looks down at the table in front of the robot at reset, where the grill is out of view;
+from the pre-grasp, pointing down in front of the hood, it sees the table and the grate's edge,
+and the chicken only once the hand slides in under the roof. ``front`` (at the far end) looks
+in through the hood's far opening onto the grate and the chicken.
 
 **Randomizations.** Grill centre uniform in ``SPAWN_XY`` (m, world), yaw uniform in
 ``YAW_RANGE``: RLBench samples +-pi; the port keeps the yaws where the Panda reaches under the
@@ -28,11 +29,13 @@ gripper grasps nothing (``NothingGrasped``).
 opening, open); grasp (slid in under the roof, close); lift by ``LIFT``; pull back to the hood's
 edge; withdraw out of the hood; place (release ``DROP`` above the table at ``PLACE_Y``). From
 grasp on the tool keeps the pitched grasp orientation of
-:func:`~ota_skill.tasks._grill.grasp_quat`. Demo viewpoints are computed: the ray from each
-waypoint goes along the grill's +x tilted up by ``VIEW_ELEVATION`` (looking in at the hood's far
-opening, under the roof) or, for the approach in front of the opening, steeply down from beyond
-the grill's outer side (:func:`~ota_skill.tasks._grill.view_over`: from the robot's side the
-arm would stand in the way), and meets the hemisphere.
+:func:`~ota_skill.tasks._grill.grasp_quat`.
+Demo viewpoints are computed: the ray from each waypoint meets the hemisphere. Under the roof
+(grasp, lift, pull) it comes in low at the hood's far opening, turned towards the grill's outer
+side (:data:`~ota_skill.tasks._grill.VIEW_IN`); onto the table beside the hood (withdraw, place)
+it comes from the far end past the open side (:data:`~ota_skill.tasks._grill.VIEW_BESIDE`); for
+the approach in front of the opening it looks steeply down from beyond the grill's outer side
+(:data:`~ota_skill.tasks._grill.VIEW_OVER`: from the robot's side the arm stands in the way).
 """
 
 from __future__ import annotations
@@ -60,6 +63,8 @@ class MeatOffGrillEnv(ActiveCameraEnv):
     """Steak centre on the grate, deeper under the hood than the chicken's bone (m, grill frame)."""
     SUCCESS_REGION = grill.TABLE_AREA
     """(centre, half sizes) of the success region on the table beside the grill (m, grill frame)."""
+    CLEAR_Y = 0.29
+    """Grill-frame y of the tool point where the held chicken is out of the hood (m)."""
     PLACE_Y = 0.32
     """Grill-frame y where the demo puts the chicken's centre down (m)."""
     APPROACH_Z = 0.17
@@ -115,21 +120,22 @@ class MeatOffGrillEnv(ActiveCameraEnv):
         grasp, place = grill.grasp_local(chicken), grill.grasp_local(down)
         lifted = grasp + torch.tensor([0.0, 0.0, self.LIFT], device=self.device)
         clear = lifted.clone()
-        clear[:, 1] = grill.CLEAR_Y
+        clear[:, 1] = self.CLEAR_Y
         pulled = lifted.clone()
         pulled[:, 1] = grill.GRILL_HALF[1]  # the tool at the hood's open edge, the chicken still under it
         above = clear.clone()
         above[:, 2] = self.APPROACH_Z
         tilted, pointing_down = grill.grasp_quat(g), grill.down_quat(g)
         opened, closed = torch.ones(n, device=self.device), torch.zeros(n, device=self.device)
-        view_in, view_over = grill.view_in(g), grill.view_over(g)
+        view_in, view_beside, view_over = (grill.view_ray(g, ray)
+                                           for ray in (grill.VIEW_IN, grill.VIEW_BESIDE, grill.VIEW_OVER))
         waypoints = [
             ("approach", above, pointing_down, opened, view_over),
             ("grasp", grasp, tilted, closed, view_in),
             ("lift", lifted, tilted, closed, view_in),
             ("pull", pulled, tilted, closed, view_in),
-            ("withdraw", clear, tilted, closed, view_in),
-            ("place", place, tilted, opened, view_in),
+            ("withdraw", clear, tilted, closed, view_beside),
+            ("place", place, tilted, opened, view_beside),
         ]
         return [Keyframe(name, pose7(grill.to_world(g, p), q), grip, self.view_towards(grill.to_world(g, p), look))
                 for name, p, q, grip, look in waypoints]

@@ -30,10 +30,11 @@ nothing (``NothingGrasped``).
 grasp (pitched ``TABLE_PITCH``, close); lift to ``CARRY_Z``, hand pointing down; place (slid in
 under the roof at the hood's pitch of :func:`~ota_skill.tasks._grill.grasp_quat`, released
 ``DROP`` above the grate at ``PLACE_Y``). Demo viewpoints are computed: the ray from each
-waypoint meets the hemisphere; it goes in at the hood's far opening
-(:func:`~ota_skill.tasks._grill.view_in`) for the grasp and the place, and steeply down from
-beyond the grill's outer side (:func:`~ota_skill.tasks._grill.view_over`: from the robot's side
-the arm stands in the way) over the chicken for the approach and the lift.
+waypoint meets the hemisphere; it comes in low from the grill's far end, turned towards its outer side
+(:data:`~ota_skill.tasks._grill.VIEW_IN`: under the roof, and onto the chicken under the
+hovering hand) for the grasp and the place, and steeply down from beyond the grill's outer side
+(:data:`~ota_skill.tasks._grill.VIEW_OVER`: from the robot's side the arm stands in the way)
+for the approach and the lift.
 """
 
 from __future__ import annotations
@@ -126,7 +127,7 @@ class MeatOnGrillEnv(ActiveCameraEnv):
         lifted[:, 2] = self.CARRY_Z
         tilted, steep, pointing_down = grill.grasp_quat(g), grill.grasp_quat(g, self.TABLE_PITCH), grill.down_quat(g)
         opened, closed = torch.ones(n, device=self.device), torch.zeros(n, device=self.device)
-        view_in, view_over = grill.view_in(g), grill.view_over(g)
+        view_in, view_over = grill.view_ray(g, grill.VIEW_IN), grill.view_ray(g, grill.VIEW_OVER)
         waypoints = [
             ("approach", above, pointing_down, opened, view_over),
             ("grasp", grasp, steep, closed, view_in),
