@@ -5,7 +5,7 @@ from __future__ import annotations
 import gymnasium as gym
 from mani_skill.utils.registration import REGISTERED_ENVS
 
-from . import basketball_in_hoop, meat_off_grill, meat_on_grill, open_drawer, press_switch, unplug_charger  # noqa: F401  (registers the environments)
+from . import basketball_in_hoop, meat_off_grill, meat_on_grill, open_drawer, press_switch, take_money_out_safe, unplug_charger  # noqa: F401  (registers the environments)
 
 TASK_IDS = {
     "basketball_in_hoop": "OTA-BasketballInHoop-v1",
@@ -14,6 +14,7 @@ TASK_IDS = {
     "open_drawer": "OTA-OpenDrawer-v1",
     "press_switch": "OTA-PressSwitch-v1",
     "unplug_charger": "OTA-UnplugCharger-v1",
+    "take_money_out_safe": "OTA-TakeMoneyOutSafe-v1",
 }
 """Task name -> registered environment id."""
 
