@@ -74,7 +74,7 @@ class Profile:
 
 PROFILES: dict[str, Profile] = {
     "paper": Profile("paper"),
-    "quick": Profile("quick", dict(width=16, batch_size=8, updates=150, replay_capacity=2048, replay_ratio=40,
+    "quick": Profile("quick", dict(width=8, batch_size=8, updates=200, replay_capacity=2048, replay_ratio=80,
                                    warmup=16, augment_every_n=2, occupancy_stride=4, occupancy_samples=32),
                      checkpoint_every=50, log_every=10),
     "smoke": Profile("smoke", dict(width=8, dense_feats=32, batch_size=4, updates=6, replay_capacity=256,
@@ -320,6 +320,8 @@ def train(task: str, method: str, seed: int = 0, profile: str = "quick", run_dir
         saved = json.loads((run_dir / "config.json").read_text())
         if saved != resolved:
             raise ValueError(f"{run_dir}: the saved config differs from this one; cannot resume")
+        if read_checkpoint(run_dir)[1].get("finished"):
+            return run_dir
     _atomic_text(run_dir / "config.json", json.dumps(resolved, indent=1))
 
     # Seeding: once, here.

@@ -181,6 +181,10 @@ def test_resume_continues_from_the_checkpoint(tmp_path):
     log = [r["update"] for r in rows(run_dir) if "losses/nbp/total" in r]
     assert log == list(range(1, total + 1))                          # the lost update is logged once
     assert read_checkpoint(run_dir)[1]["finished"]
+    seen.clear()
+    train(TASK, "ours", 0, "smoke", run_dir, resume=True, progress=False,
+          callback=lambda event, c: seen.append(c["updates"]))
+    assert seen == []                                                # a finished run resumes as a no-op
 
 
 def test_resume_refuses_another_config(tmp_path):

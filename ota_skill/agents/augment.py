@@ -7,10 +7,12 @@ pre_j = 0 (the initial frame) for j = 0 and k_p[j-1] after.
 
 * **Raw transitions T** (paper Eq. 3), one per waypoint: NBV from pre_j, post-NBV view k_v[j],
   NBP acts to waypoint j, next frame k_p[j].
-* **Augmented transitions T_a** (paper Eq. 4): the NBV start s is re-sampled at every `every_n`-th
-  frame between pre_j and k_v[j] (sweep frames included; pre_j always), and the post-NBV view v at
-  every `every_n`-th sweep frame after s, besides k_v[j]. The NBV viewpoint label is the camera of
-  v (the view the move actually reached); the NBP action is still waypoint j's pose.
+* **Augmented transitions T_a** (paper Eq. 4): the NBV start s is re-sampled among the frames
+  pre_j .. k_v[j] whose index is a multiple of `every_n` (sweep frames included; pre_j always), and
+  the post-NBV view v among the sweep frames after s whose index is a multiple of `every_n`, besides
+  k_v[j]. The NBV viewpoint label is the camera of v (the view the move actually reached); the NBP
+  action is still waypoint j's pose. (The released code takes its start states outside the camera
+  sweeps and only the post-NBV view from them; here the sweep frames also serve as starts.)
 
 Per transition: ROI label = waypoint j's gripper position + uniform jitter of +-`roi_jitter` *
 `crop_half_extent` per axis (released: 0.65 * 0.15 m; C2FARM 0.75), drawn from the caller's seeded
