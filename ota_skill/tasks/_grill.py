@@ -88,9 +88,6 @@ VIEW_IN = (math.radians(20.0), math.radians(-30.0))
 """(elevation, azimuth from the grill's +x) of the demo view ray under the roof (rad): low, in at
 the hood's far opening and turned towards the outer side, it sees deeper under the roof than
 one straight along the hood."""
-VIEW_BESIDE = (math.radians(30.0), math.radians(30.0))
-"""(elevation, azimuth) of the demo view ray onto the table area beside the hood (rad): from the
-far end, past the hood's open side."""
 VIEW_OVER = (math.radians(75.0), math.radians(-90.0))
 """(elevation, azimuth) of the demo view ray onto the hood's opening (rad): steeply down from
 beyond the grill's outer side, over the roof; from the robot's side its arm stands in the way."""
@@ -174,7 +171,7 @@ def down_quat(grill: Pose) -> torch.Tensor:
 
 def view_ray(grill: Pose, ray: tuple[float, float]) -> torch.Tensor:
     """World direction (N, 3) of a demo view ray (elevation, azimuth from the grill's +x) (rad):
-    VIEW_IN, VIEW_BESIDE or VIEW_OVER."""
+    VIEW_IN or VIEW_OVER."""
     elevation, azimuth = ray
     c = math.cos(elevation)
     d = torch.tensor([c * math.cos(azimuth), c * math.sin(azimuth), math.sin(elevation)], device=grill.p.device)

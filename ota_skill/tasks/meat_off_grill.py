@@ -26,16 +26,14 @@ table area beside the grill's open side; RLBench's ``success`` proximity sensor)
 gripper grasps nothing (``NothingGrasped``).
 
 **Demo keyframes.** approach (hand pointing down above the table in front of the hood's
-opening, open); grasp (slid in under the roof, close); lift by ``LIFT``; pull back to the hood's
-edge; withdraw out of the hood; place (release ``DROP`` above the table at ``PLACE_Y``). From
-grasp on the tool keeps the pitched grasp orientation of
-:func:`~ota_skill.tasks._grill.grasp_quat`.
-Demo viewpoints are computed: the ray from each waypoint meets the hemisphere. Under the roof
-(grasp, lift, pull) it comes in low at the hood's far opening, turned towards the grill's outer
-side (:data:`~ota_skill.tasks._grill.VIEW_IN`); onto the table beside the hood (withdraw, place)
-it comes from the far end past the open side (:data:`~ota_skill.tasks._grill.VIEW_BESIDE`); for
-the approach in front of the opening it looks steeply down from beyond the grill's outer side
-(:data:`~ota_skill.tasks._grill.VIEW_OVER`: from the robot's side the arm stands in the way).
+opening, open); grasp (slid in under the roof, close); lift by ``LIFT``; withdraw out of the
+hood to ``CLEAR_Y``; place (release ``DROP`` above the table at ``PLACE_Y``). From grasp on the
+tool keeps the pitched grasp orientation of :func:`~ota_skill.tasks._grill.grasp_quat`. Demo
+viewpoints are computed: the ray from each waypoint meets the hemisphere. From the grasp on it
+comes in low from the grill's far end, turned towards its outer side
+(:data:`~ota_skill.tasks._grill.VIEW_IN`: under the roof, and past the open side onto the table);
+for the approach in front of the opening it looks steeply down from beyond the grill's outer
+side (:data:`~ota_skill.tasks._grill.VIEW_OVER`: from the robot's side the arm stands in the way).
 """
 
 from __future__ import annotations
@@ -121,21 +119,17 @@ class MeatOffGrillEnv(ActiveCameraEnv):
         lifted = grasp + torch.tensor([0.0, 0.0, self.LIFT], device=self.device)
         clear = lifted.clone()
         clear[:, 1] = self.CLEAR_Y
-        pulled = lifted.clone()
-        pulled[:, 1] = grill.GRILL_HALF[1]  # the tool at the hood's open edge, the chicken still under it
         above = clear.clone()
         above[:, 2] = self.APPROACH_Z
         tilted, pointing_down = grill.grasp_quat(g), grill.down_quat(g)
         opened, closed = torch.ones(n, device=self.device), torch.zeros(n, device=self.device)
-        view_in, view_beside, view_over = (grill.view_ray(g, ray)
-                                           for ray in (grill.VIEW_IN, grill.VIEW_BESIDE, grill.VIEW_OVER))
+        view_in, view_over = grill.view_ray(g, grill.VIEW_IN), grill.view_ray(g, grill.VIEW_OVER)
         waypoints = [
             ("approach", above, pointing_down, opened, view_over),
             ("grasp", grasp, tilted, closed, view_in),
             ("lift", lifted, tilted, closed, view_in),
-            ("pull", pulled, tilted, closed, view_in),
-            ("withdraw", clear, tilted, closed, view_beside),
-            ("place", place, tilted, opened, view_beside),
+            ("withdraw", clear, tilted, closed, view_in),
+            ("place", place, tilted, opened, view_in),
         ]
         return [Keyframe(name, pose7(grill.to_world(g, p), q), grip, self.view_towards(grill.to_world(g, p), look))
                 for name, p, q, grip, look in waypoints]

@@ -30,11 +30,10 @@ nothing (``NothingGrasped``).
 grasp (pitched ``TABLE_PITCH``, close); lift to ``CARRY_Z``, hand pointing down; place (slid in
 under the roof at the hood's pitch of :func:`~ota_skill.tasks._grill.grasp_quat`, released
 ``DROP`` above the grate at ``PLACE_Y``). Demo viewpoints are computed: the ray from each
-waypoint meets the hemisphere; it comes in low from the grill's far end, turned towards its outer side
-(:data:`~ota_skill.tasks._grill.VIEW_IN`: under the roof, and onto the chicken under the
-hovering hand) for the grasp and the place, and steeply down from beyond the grill's outer side
-(:data:`~ota_skill.tasks._grill.VIEW_OVER`: from the robot's side the arm stands in the way)
-for the approach and the lift.
+waypoint meets the hemisphere. For the place under the roof it comes in low from the grill's
+far end, turned towards its outer side (:data:`~ota_skill.tasks._grill.VIEW_IN`); over the
+table it looks steeply down from beyond the grill's outer side
+(:data:`~ota_skill.tasks._grill.VIEW_OVER`: from the robot's side the arm stands in the way).
 """
 
 from __future__ import annotations
@@ -130,7 +129,7 @@ class MeatOnGrillEnv(ActiveCameraEnv):
         view_in, view_over = grill.view_ray(g, grill.VIEW_IN), grill.view_ray(g, grill.VIEW_OVER)
         waypoints = [
             ("approach", above, pointing_down, opened, view_over),
-            ("grasp", grasp, steep, closed, view_in),
+            ("grasp", grasp, steep, closed, view_over),
             ("lift", lifted, pointing_down, closed, view_over),
             ("place", place, tilted, opened, view_in),
         ]
