@@ -25,6 +25,16 @@ is what this task implements.
 table area beside the grill's open side; RLBench's ``success`` proximity sensor) and the
 gripper grasps nothing (``NothingGrasped``).
 
+**Differences from RLBench.** RLBench's grill and meats live in a binary scene file; here they
+are primitives (:mod:`ota_skill.tasks._grill`). The hood is a roof on a back and a side wall,
+open toward the far end and toward the robot's midline, and the grate stands on legs: the hand
+enters sideways, pitched down, because the Panda cannot hold a low grasp pointing away from
+itself this close to its base (wrist limit). The yaw range is narrowed from +-pi (reach, and the
+roof's corner must stay clear of the hand's rest pose). RLBench's proximity sensor becomes an
+explicit box in the grill frame that must hold the chicken's centre (its real extents are
+unknown), and success is checked after each act step rather than at every simulation step. The
+steak is a distractor only (variation 1 is not implemented).
+
 **Demo keyframes.** approach (hand pointing down above the table in front of the hood's
 opening, open); grasp (slid in under the roof, close); lift by ``LIFT``; withdraw out of the
 hood to ``CLEAR_Y``; place (release ``DROP`` above the table at ``PLACE_Y``). From grasp on the

@@ -26,6 +26,18 @@ is what this task implements.
 above the grate; RLBench's ``success`` proximity sensor on the grill) and the gripper grasps
 nothing (``NothingGrasped``).
 
+**Differences from RLBench.** RLBench's grill and meats live in a binary scene file; here they
+are primitives (:mod:`ota_skill.tasks._grill`). The hood is a roof on a back and a side wall,
+open toward the far end and toward the robot's midline, and the grate stands on legs: the hand
+enters sideways, pitched down, because the Panda cannot hold a low grasp pointing away from
+itself this close to its base (wrist limit). The yaw range is narrowed from +-pi (reach, and the
+roof's corner must stay clear of the hand's rest pose). RLBench's proximity sensor becomes an
+explicit box in the grill frame that must hold the chicken's centre (its real extents are
+unknown), and success is checked after each act step rather than at every simulation step. The
+demo grasps the chicken on the table more steeply (``TABLE_PITCH``) than under the roof, so it
+puts the chicken down 25 deg nose-up; the steak is a distractor only (variation 1 is not
+implemented).
+
 **Demo keyframes.** approach (hand pointing down, ``PREGRASP_HEIGHT`` above the grasp, open);
 grasp (pitched ``TABLE_PITCH``, close); lift to ``CARRY_Z``, hand pointing down; place (slid in
 under the roof at the hood's pitch of :func:`~ota_skill.tasks._grill.grasp_quat`, released
@@ -64,9 +76,7 @@ class MeatOnGrillEnv(ActiveCameraEnv):
     SUCCESS_REGION = grill.GRATE_AREA
     """(centre, half sizes) of the success region just above the grate (m, grill frame)."""
     TABLE_PITCH = math.radians(65.0)
-    """Downward pitch of the grasp on the table (rad): a grasp this low and this close to the
-    robot at the hood's pitch needs a rolled wrist. The chicken, level in the fingers here, comes
-    out 25 deg nose-up at the hood's pitch, hence ``DROP``."""
+    """Downward pitch of the grasp on the table (rad): at the hood's pitch, this low and close, the wrist must roll."""
     PREGRASP_HEIGHT = 0.05
     """Height of the pre-grasp above the grasp, hand pointing down, fingertips just above the chicken (m)."""
     CARRY_Z = 0.15
@@ -74,8 +84,7 @@ class MeatOnGrillEnv(ActiveCameraEnv):
     PLACE_Y = 0.085
     """Grill-frame y where the demo puts the chicken's centre down on the grate (m)."""
     DROP = 0.015
-    """Height above its resting height at which the demo releases the chicken (m): its tilted
-    block's low end stays clear of the grate."""
+    """Height above its resting height at which the demo releases the tilted chicken (m)."""
 
     # -- scene --------------------------------------------------------------------------------
     def _load_scene(self, options: dict):
