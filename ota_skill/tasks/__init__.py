@@ -5,7 +5,7 @@ from __future__ import annotations
 import gymnasium as gym
 from mani_skill.utils.registration import REGISTERED_ENVS
 
-from . import basketball_in_hoop, meat_off_grill, meat_on_grill, open_drawer, press_switch, take_money_out_safe, unplug_charger  # noqa: F401  (registers the environments)
+from . import basketball_in_hoop, meat_off_grill, meat_on_grill, open_drawer, press_switch, put_rubbish_in_bin, take_money_out_safe, unplug_charger  # noqa: F401  (registers the environments)
 
 TASK_IDS = {
     "basketball_in_hoop": "OTA-BasketballInHoop-v1",
@@ -15,6 +15,7 @@ TASK_IDS = {
     "press_switch": "OTA-PressSwitch-v1",
     "unplug_charger": "OTA-UnplugCharger-v1",
     "take_money_out_safe": "OTA-TakeMoneyOutSafe-v1",
+    "put_rubbish_in_bin": "OTA-PutRubbishInBin-v1",
 }
 """Task name -> registered environment id."""
 

@@ -1,0 +1,112 @@
+"""OTA-PutRubbishInBin-v1: construction, seeding, RLBench's rubbish / tomato swap, the scripted
+demo, the success region and the wrist camera's occlusion (the bin is out of its view while the
+hand is at the rubbish)."""
+
+from __future__ import annotations
+
+import math
+
+import pytest
+import torch
+from mani_skill.utils.structs.pose import Pose
+
+from ota_skill.sim.poses import rotate
+from ota_skill.tasks.put_rubbish_in_bin import PutRubbishInBinEnv
+
+from .conftest import run_demo
+
+TASK = "put_rubbish_in_bin"
+
+
+@pytest.fixture
+def env(make_env):
+    return make_env(TASK, render_backend="none", obs_mode="state_dict")
+
+
+def _slot_of(u, body) -> int:
+    """Index of the ``SLOTS`` entry a body sits on (in the task base frame)."""
+    base_p = u.bin.pose.p - rotate(u.bin.pose.q, torch.tensor([*PutRubbishInBinEnv.BIN_OFFSET, 0.0]))
+    local = rotate(u.bin.pose.inv().q, body.pose.p - base_p)[0, :2]
+    d = [float((local - torch.tensor(s)).norm()) for s in PutRubbishInBinEnv.SLOTS]
+    assert min(d) < 1e-3
+    return d.index(min(d))
+
+
+def test_constructs_resets_steps(env):
+    obs, _ = env.reset(seed=0)
+    assert "rubbish_pose" in obs["extra"] and obs["extra"]["tomato_poses"].shape == (1, 14)
+    tcp = env.unwrapped.agent.tcp.pose.raw_pose
+    env.step({"view": env.unwrapped.viewpoint})
+    info = env.step({"pose": torch.cat([tcp, torch.ones(1, 1)], -1)})[-1]
+    assert int(info["execution_status"][0]) == 0 and not bool(info["interacted"][0])
+
+
+def test_same_seed_same_scene(env):
+    def scene(seed):
+        env.reset(seed=seed)
+        u = env.unwrapped
+        return torch.cat([u.bin.pose.raw_pose, u.rubbish.pose.raw_pose, u.tomatoes[0].pose.raw_pose], -1)
+
+    assert torch.equal(scene(3), scene(3))
+    assert not torch.allclose(scene(3), scene(4))
+
+
+def test_rubbish_swaps_with_the_tomatoes(env):
+    u = env.unwrapped
+    (xlo, ylo), (xhi, yhi) = PutRubbishInBinEnv.SPAWN_XY
+    seen = set()
+    for seed in range(12):
+        env.reset(seed=seed)
+        slots = [_slot_of(u, b) for b in (u.rubbish, *u.tomatoes)]
+        assert sorted(slots) == [0, 1, 2]  # the three objects fill the three home positions
+        seen.add(slots[0])
+        q = u.bin.pose.q[0]
+        assert abs(2 * math.atan2(float(q[3]), float(q[0]))) <= math.pi + 1e-5
+        base = u.bin.pose.p[0, :2] - rotate(u.bin.pose.q, torch.tensor([*PutRubbishInBinEnv.BIN_OFFSET, 0.0]))[0, :2]
+        assert xlo - 1e-5 <= base[0] <= xhi + 1e-5 and ylo - 1e-5 <= base[1] <= yhi + 1e-5
+    assert seen == {0, 1, 2}
+
+
+def test_evaluate_shapes_and_success_region(env):
+    env.reset(seed=0)
+    u = env.unwrapped
+    ev = u.evaluate()
+    for key in ("success", "rubbish_in_bin"):
+        assert ev[key].shape == (1,) and ev[key].dtype == torch.bool
+    assert not bool(ev["success"][0])
+    inside = u.bin.pose.p + torch.tensor([[0.0, 0.0, 0.03]])
+    u.rubbish.set_pose(Pose.create_from_pq(inside, u.bin.pose.q))
+    assert bool(u.evaluate()["success"][0])
+
+
+@pytest.mark.parametrize("seed", [0, 1, 2])
+def test_scripted_demo_succeeds(env, seed):
+    success, info = run_demo(env, seed)
+    assert success, f"status {info['execution_status'].tolist()}"
+
+
+def test_doing_nothing_does_not_succeed(env):
+    env.reset(seed=0)
+    tcp = env.unwrapped.agent.tcp.pose.raw_pose
+    for _ in range(2):
+        env.step({"view": env.unwrapped.viewpoint})
+        info = env.step({"pose": torch.cat([tcp, torch.ones(1, 1)], -1)})[-1]
+    assert not bool(info["success"][0]) and not bool(info["fail"][0])
+
+
+def _pixels_of(env, obs, cam, name):
+    ids = [i for i, o in env.unwrapped.segmentation_id_map.items() if getattr(o, "name", "") == name]
+    return int(sum((obs["sensor_data"][cam]["segmentation"] == i).sum() for i in ids))
+
+
+def test_wrist_does_not_see_the_bin_at_the_rubbish(make_env):
+    env = make_env(TASK, camera_set="front+overhead+wrist+active", render_backend="cpu")
+    for seed in (0, 1):
+        env.reset(seed=seed)
+        grasp, lift = env.unwrapped.demo_keyframes()[:2]
+        for kf in (grasp, lift):
+            env.step({"view": kf.view})
+            obs = env.step({"pose": torch.cat([kf.pose, kf.gripper_open[:, None]], -1)})[0]
+            assert obs["sensor_data"]["wrist"]["rgb"].shape == (1, 128, 128, 3)
+            assert _pixels_of(env, obs, "wrist", "bin") == 0
+            assert _pixels_of(env, obs, "front", "bin") > 50 and _pixels_of(env, obs, "overhead", "bin") > 20
