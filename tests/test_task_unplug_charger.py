@@ -10,6 +10,8 @@ import torch
 import ota_skill.tasks  # noqa: F401  (registers the environments)
 from ota_skill.tasks.unplug_charger import UnplugChargerEnv
 
+from .conftest import run_demo
+
 ENV_ID = "OTA-UnplugCharger-v1"
 
 
@@ -25,18 +27,6 @@ def act(env, pose7: torch.Tensor, gripper_open: torch.Tensor):
     base = env.unwrapped
     env.step({"view": base.viewpoint})
     return env.step({"pose": torch.cat([pose7, gripper_open[:, None]], -1)})[-1]
-
-
-def run_demo(env, seed: int) -> tuple[bool, dict]:
-    """The scripted demo as the demo recorder runs it; (success, info of the last act step)."""
-    env.reset(seed=seed)
-    info = {}
-    for kf in env.unwrapped.demo_keyframes():
-        env.step({"view": kf.view})
-        info = env.step({"pose": torch.cat([kf.pose, kf.gripper_open[:, None]], -1)})[-1]
-        if bool(info["fail"][0]):
-            return False, info
-    return bool(info["success"][0]), info
 
 
 def test_constructs_resets_steps(env):
