@@ -78,7 +78,7 @@ def main() -> None:
     voxel = timed(lambda: voxelize(points, rgb, valid, bounds, 16), 50)
 
     rows = [
-        ("env creation (s)", make, yard_make, "PickCube-v1 creation"),
+        ("env creation (s)", make, yard_make, "PickCube-v1 creation (first in process: renderer start-up)"),
         ("observe step (s)", observe_step, yard_step, "PickCube-v1 rgb+depth step; target <= 1.5x"),
         ("act step (s)", act_step, yard_step, "PickCube-v1 rgb+depth step"),
         ("voxelise one view (s)", voxel, yard_step, "PickCube-v1 step; target < 0.005 s absolute"),

@@ -19,20 +19,18 @@ import csv
 import datetime
 import fcntl
 import math
-import os
 import subprocess
 import sys
-import tempfile
 from collections.abc import Callable, Iterable, Iterator
 from dataclasses import dataclass
 from pathlib import Path
-from typing import BinaryIO
 
 import numpy as np
 import pandas as pd
 from matplotlib.figure import Figure
 
 from ota_skill import __version__
+from ota_skill.files import atomic_write, remove_stale_temps
 from ota_skill.metrics import MAX_STEPS, METRICS, EpisodeRecord
 from ota_skill.names import (ABLATION_COMPONENTS, ABLATIONS, DEMO_VARIANTS, KNOWN_METHODS, METHODS, TASK_TITLES,
                              TASKS, paper_name)
@@ -257,36 +255,8 @@ def read_viewpoints(path: str | Path) -> pd.DataFrame:
 
 
 # ---------------------------------------------------------------------------------------------
-# Atomic writes and upserts
+# Upserts
 # ---------------------------------------------------------------------------------------------
-
-def _tmp_prefix(path: Path) -> str:
-    """Name prefix of `path`'s temp files (hidden, in the same folder)."""
-    return f".{path.name}."
-
-
-def atomic_write(path: str | Path, write: Callable[[BinaryIO], None]) -> None:
-    """Write `path` via a temp file in its folder + fsync + os.replace; no temp is left on error."""
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=_tmp_prefix(path), suffix=".tmp")
-    try:
-        with os.fdopen(fd, "wb") as f:
-            write(f)
-            f.flush()
-            os.fsync(f.fileno())
-        os.chmod(tmp, 0o644)
-        os.replace(tmp, path)
-    except BaseException:
-        with contextlib.suppress(FileNotFoundError):
-            os.unlink(tmp)
-        raise
-    dir_fd = os.open(path.parent, os.O_RDONLY)
-    try:
-        os.fsync(dir_fd)
-    finally:
-        os.close(dir_fd)
-
 
 @contextlib.contextmanager
 def _locked(path: Path) -> Iterator[None]:
@@ -294,8 +264,7 @@ def _locked(path: Path) -> Iterator[None]:
     path.parent.mkdir(parents=True, exist_ok=True)
     with open(path.parent / f".{path.name}.lock", "w") as lock:
         fcntl.flock(lock, fcntl.LOCK_EX)
-        for stale in path.parent.glob(_tmp_prefix(path) + "*.tmp"):
-            stale.unlink(missing_ok=True)
+        remove_stale_temps(path)
         yield
 
 

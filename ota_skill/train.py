@@ -51,6 +51,7 @@ from ota_skill.agents.replay import PrioritizedReplayBuffer
 from ota_skill.agents.stack import Policy, Stack
 from ota_skill.demos.__main__ import collect
 from ota_skill.demos.storage import DEFAULT_ROOT, DemoStore, task_version
+from ota_skill.files import atomic_path, atomic_write_text
 from ota_skill.sim.active_env import ActiveCameraEnv
 from ota_skill.sim.executor import Status
 from ota_skill.vision.occupancy import OccupancyConfig
@@ -230,21 +231,13 @@ class OnlineRunner:
 
 
 # -- run directory -----------------------------------------------------------------------------------
-def _atomic_text(path: Path, text: str) -> None:
-    """Write text to path via a temporary file and rename."""
-    tmp = path.with_name(path.name + ".tmp")
-    tmp.write_text(text)
-    os.replace(tmp, path)
-
-
 def save_checkpoint(run_dir: Path, stack: Stack, counters: dict, replay_rng: np.random.Generator) -> None:
     """Both layers, the torch RNG and (metadata) counters + replay RNG state, in one atomically replaced file."""
     tensors = {k: v.detach().contiguous().cpu() for k, v in stack.state_dict().items()}
     tensors["rng.torch"] = torch.get_rng_state()
     meta = {"trainer": json.dumps({**counters, "replay_rng": replay_rng.bit_generator.state})}
-    tmp = run_dir / (CHECKPOINT + ".tmp")
-    save_file(tensors, str(tmp), metadata=meta)
-    os.replace(tmp, run_dir / CHECKPOINT)
+    with atomic_path(run_dir / CHECKPOINT) as tmp:
+        save_file(tensors, str(tmp), metadata=meta)
 
 
 def read_checkpoint(run_dir: Path) -> tuple[dict[str, torch.Tensor], dict]:
@@ -263,7 +256,7 @@ class MetricsLog:
         if keep_until is not None and self.path.exists():
             rows = [r for r in (json.loads(x) for x in self.path.read_text().splitlines() if x.strip())
                     if r.get("update", 0) <= keep_until]
-            _atomic_text(self.path, "".join(json.dumps(r) + "\n" for r in rows))
+            atomic_write_text(self.path, "".join(json.dumps(r) + "\n" for r in rows))
         elif keep_until is None and self.path.exists():
             self.path.unlink()
         self.file = open(self.path, "a")
@@ -322,7 +315,7 @@ def train(task: str, method: str, seed: int = 0, profile: str = "quick", run_dir
             raise ValueError(f"{run_dir}: the saved config differs from this one; cannot resume")
         if read_checkpoint(run_dir)[1].get("finished"):
             return run_dir
-    _atomic_text(run_dir / "config.json", json.dumps(resolved, indent=1))
+    atomic_write_text(run_dir / "config.json", json.dumps(resolved, indent=1))
 
     # Seeding: once, here.
     torch.manual_seed(seed)
@@ -491,7 +484,7 @@ def main(argv=None) -> int:
     if args.accuracy:
         lo, hi = (int(x) for x in args.accuracy.split("-"))
         acc = keyframe_accuracy(load_policy(run_dir, args.device), args.task, list(range(lo, hi + 1)), args.demo_dir)
-        _atomic_text(run_dir / "accuracy.json", json.dumps(acc, indent=1))
+        atomic_write_text(run_dir / "accuracy.json", json.dumps(acc, indent=1))
         print(json.dumps(acc, indent=1))
     return 0
 

@@ -23,7 +23,7 @@ import torch
 from ota_skill import tasks
 from ota_skill.demos.__main__ import collect
 from ota_skill.demos.storage import DEFAULT_ROOT, DemoStore, task_version
-from ota_skill.leaderboard import atomic_write
+from ota_skill.files import atomic_write
 from ota_skill.evaluate import roi_entropy_of
 
 FIXED = ("front", "overhead", "wrist")

@@ -7,7 +7,6 @@ from pathlib import Path
 
 import pytest
 import torch
-from safetensors.torch import save_file
 
 from ota_skill.bench import main as bench_main
 from ota_skill.leaderboard import read_results

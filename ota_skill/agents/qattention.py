@@ -12,7 +12,6 @@ from __future__ import annotations
 
 import copy
 import json
-import os
 from collections.abc import Mapping
 from dataclasses import asdict, dataclass
 from pathlib import Path
@@ -27,6 +26,7 @@ from ota_skill.agents.base import Agent
 from ota_skill.agents.discretise import normalise_quaternion
 from ota_skill.agents.network import QAttentionNet
 from ota_skill.agents.replay import ReplayElement
+from ota_skill.files import atomic_path
 from ota_skill.vision.alignment import align_points, align_pose
 from ota_skill.vision.voxels import VOXEL_CHANNELS, VOXEL_SIZE, voxelize
 
@@ -193,14 +193,9 @@ class QAttentionLayer:
 
     def save(self, path: str | Path) -> None:
         """Write `state_dict` as safetensors (config in the metadata), atomically."""
-        tmp = f"{path}.tmp"
         tensors = {k: v.detach().contiguous().cpu() for k, v in self.state_dict().items()}
-        try:
-            save_file(tensors, tmp, metadata={"config": json.dumps(asdict(self.config))})
-            os.replace(tmp, path)
-        finally:
-            if os.path.exists(tmp):
-                os.remove(tmp)
+        with atomic_path(path) as tmp:
+            save_file(tensors, str(tmp), metadata={"config": json.dumps(asdict(self.config))})
 
     def load(self, path: str | Path) -> None:
         """Read a file written by `save` for the same network shape onto this layer's device."""

@@ -27,6 +27,7 @@ from ota_skill.agents.discretise import index_to_position, normalise_viewpoint, 
 from ota_skill.agents.methods import MethodConfig
 from ota_skill.agents.nbp import NBPAgent, NBPConfig
 from ota_skill.agents.nbv import NBVAgent, NBVConfig
+from ota_skill.files import atomic_path
 from ota_skill.agents.qattention import TASK_REWARD, LayerAgent, QAttentionConfig, aligned_inputs
 from ota_skill.sim.active_env import ActiveCameraEnv, Phase
 from ota_skill.sim.viewpoints import GRIDS
@@ -162,9 +163,8 @@ class Stack(Agent):
 
     def save(self, path: str | Path) -> None:
         """Write both layers (online, target, Adam) to one safetensors file, atomically."""
-        tmp = Path(f"{path}.tmp")
-        save_file({k: v.detach().contiguous().cpu() for k, v in self.state_dict().items()}, str(tmp))
-        tmp.replace(path)
+        with atomic_path(path) as tmp:
+            save_file({k: v.detach().contiguous().cpu() for k, v in self.state_dict().items()}, str(tmp))
 
     def load(self, path: str | Path) -> None:
         """Read a file written by `save` (or a trainer checkpoint) onto this stack's device."""

@@ -14,11 +14,12 @@ import ast
 import hashlib
 import inspect
 import os
-import tempfile
 from pathlib import Path
 
 import h5py
 import numpy as np
+
+from ota_skill.files import atomic_path
 
 from .record import DemoEpisode, Frame
 
@@ -72,27 +73,17 @@ class DemoStore:
 
     def write(self, episode: DemoEpisode) -> Path:
         """Store an episode atomically (temp file in the same folder, fsync, rename)."""
-        self.dir.mkdir(parents=True, exist_ok=True)
-        fd, tmp = tempfile.mkstemp(dir=self.dir, prefix=".tmp_", suffix=".h5")
-        os.close(fd)
-        try:
-            with h5py.File(tmp, "w") as f:
-                f.attrs.update(task=episode.task, seed=episode.seed, success=episode.success,
-                               failure=episode.failure, version=self.version,
-                               waypoints=np.array(episode.waypoint_names, dtype="S"))
-                if episode.success:
-                    for name in FRAME_FIELDS:
-                        data = np.stack([np.asarray(getattr(fr, name)) for fr in episode.frames])
-                        big = data.ndim >= 3
-                        f.create_dataset(name, data=data, compression="gzip" if big else None)
-                    f.create_dataset("view_actions", data=np.stack(episode.view_actions))
-                    f.create_dataset("pose_actions", data=np.stack(episode.pose_actions))
-            with open(tmp, "rb") as fh:
-                os.fsync(fh.fileno())
-            os.replace(tmp, self.path(episode.seed))
-        finally:
-            if os.path.exists(tmp):
-                os.unlink(tmp)
+        with atomic_path(self.path(episode.seed)) as tmp, h5py.File(tmp, "w") as f:
+            f.attrs.update(task=episode.task, seed=episode.seed, success=episode.success,
+                           failure=episode.failure, version=self.version,
+                           waypoints=np.array(episode.waypoint_names, dtype="S"))
+            if episode.success:
+                for name in FRAME_FIELDS:
+                    data = np.stack([np.asarray(getattr(fr, name)) for fr in episode.frames])
+                    big = data.ndim >= 3
+                    f.create_dataset(name, data=data, compression="gzip" if big else None)
+                f.create_dataset("view_actions", data=np.stack(episode.view_actions))
+                f.create_dataset("pose_actions", data=np.stack(episode.pose_actions))
         return self.path(episode.seed)
 
     def read(self, seed: int) -> DemoEpisode:

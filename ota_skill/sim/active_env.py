@@ -27,8 +27,6 @@ import gymnasium as gym
 import numpy as np
 import sapien
 import torch
-from mani_skill.agents.registration import register_agent
-from mani_skill.agents.robots.panda.panda_wristcam import PandaWristCam
 from mani_skill.envs.sapien_env import BaseEnv
 from mani_skill.sensors.camera import CameraConfig
 from mani_skill.utils import sapien_utils
@@ -37,18 +35,8 @@ from mani_skill.utils.structs.pose import Pose
 
 from . import cameras
 from .executor import Executor, ExecutorConfig, Status
+from .robot import PandaOTA
 from .viewpoints import GRIDS, ViewpointGrid
-
-
-@register_agent()
-class PandaOTA(PandaWristCam):
-    """The Panda wrist-camera variant; its wrist camera is configured by the environment."""
-
-    uid = "panda_ota"
-
-    @property
-    def _sensor_configs(self):
-        return []
 
 
 class Phase(IntEnum):
