@@ -26,13 +26,14 @@ import torch
 from ota_skill import tasks
 from ota_skill.metrics import EpisodeRecord
 from ota_skill.sim import ActiveCameraEnv, Status
-from ota_skill.vision import ROI_SIZE, ray_occupancy, roi_entropy
+from ota_skill.vision import ROI_SIZE, view_roi_entropy
 from ota_skill.vision.occupancy import OccupancyConfig
 
 EVAL_SEED_BASE = 10_000
 """First evaluation seed; demos use seeds from 0, far below."""
-MEASURE_OCCUPANCY = OccupancyConfig(stride=2, samples=64)
-"""Occupancy settings of the entropy measurements (ASSIG / AIIG / VOR): 2 cm voxels, every 2nd pixel."""
+MEASURE_OCCUPANCY = OccupancyConfig()
+"""Occupancy of the entropy measurements (ASSIG / AIIG / VOR): the released code's (2 cm voxels, every pixel,
+128 samples per ray). Coarser settings leave free voxels between rays unseen, which biases against far cameras."""
 STATUS_NAMES = {Status.REACHED: "reached", Status.IK_FAILED: "ik_failed", Status.NOT_REACHED: "not_reached"}
 """Executor status code -> metrics name."""
 
@@ -75,9 +76,8 @@ def roi_entropy_of(env: ActiveCameraEnv, obs: dict, centre: torch.Tensor, camera
     lo, hi = bounds[:3] + ROI_SIZE / 2, bounds[3:] - ROI_SIZE / 2
     centre = torch.maximum(torch.minimum(centre.cpu(), hi), lo)
     cam, par = obs["sensor_data"][camera], obs["sensor_param"][camera]
-    grid = ray_occupancy(cam["depth"].cpu(), par["intrinsic_cv"].cpu(), par["extrinsic_cv"].cpu(),
-                         bounds, MEASURE_OCCUPANCY)
-    return float(roi_entropy(grid, bounds, centre, ROI_SIZE)[0])
+    return float(view_roi_entropy(cam["depth"].cpu(), par["intrinsic_cv"].cpu(), par["extrinsic_cv"].cpu(),
+                                  bounds, centre.float(), MEASURE_OCCUPANCY, ROI_SIZE)[0])
 
 
 def run_episode(env, policy: Policy, seed: int) -> EpisodeRecord:

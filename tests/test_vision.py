@@ -5,6 +5,7 @@ import pytest
 import torch
 
 from ota_skill.vision import (
+    ROI_SIZE,
     OccupancyConfig,
     align_points,
     align_pose,
@@ -21,6 +22,7 @@ from ota_skill.vision import (
     roi_mask,
     unalign_points,
     unalign_pose,
+    view_roi_entropy,
     voxel_centre,
     voxelize,
     wrap_angle,
@@ -264,3 +266,25 @@ def test_ray_occupancy_stride_and_information_gain_sign():
     gain = information_gain(before, after)
     assert gain.shape == (1,) and gain[0] > 0
     assert information_gain(after, before)[0] < 0
+
+
+def test_ray_occupancy_within_a_box_matches_the_full_grid_there():
+    # A tilted camera over a step-shaped surface, so rays cross the box at many depths; per-env bounds.
+    k, ext = down_camera(2)
+    tilt = math.radians(20)
+    rot = torch.tensor([[1.0, 0, 0], [0, math.cos(tilt), -math.sin(tilt)], [0, math.sin(tilt), math.cos(tilt)]])
+    ext[1, :, :3] = rot @ ext[1, :, :3]
+    depth = flat_depth(990, 2)
+    depth[:, :, :12] = 700
+    depth[1, 20:, 20:] = 0
+    bounds = torch.stack([SCENE, SCENE + 0.01])
+    cfg = OccupancyConfig()
+    centre = torch.tensor([[0.05, -0.1, 0.1], [-0.2, 0.15, 0.2]])
+    full = ray_occupancy(depth, k, ext, bounds, cfg)
+    half = ROI_SIZE / 2 + 0.02
+    part = ray_occupancy(depth, k, ext, bounds, cfg, within=torch.cat([centre - half, centre + half], -1))
+    mask = roi_mask(bounds, centre, cfg.resolution)
+    assert (full[mask] != 0).any() and torch.equal(full[mask], part[mask])
+    assert (part[~mask] != 0).sum() < (full[~mask] != 0).sum()
+    torch.testing.assert_close(view_roi_entropy(depth, k, ext, bounds, centre, cfg),
+                               roi_entropy(full, bounds, centre))

@@ -9,6 +9,7 @@ from ota_skill.vision.occupancy import (
     ray_occupancy,
     roi_entropy,
     roi_mask,
+    view_roi_entropy,
 )
 from ota_skill.vision.pointcloud import (
     DEPTH_SCALE,
@@ -65,6 +66,7 @@ __all__ = [
     "unalign_pose",
     "voxel_centre",
     "voxel_centres",
+    "view_roi_entropy",
     "voxelize",
     "wrap_angle",
 ]

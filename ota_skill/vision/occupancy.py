@@ -14,7 +14,7 @@ from dataclasses import dataclass
 import torch
 
 from ota_skill.vision.pointcloud import DEPTH_SCALE, camera_centre, pixel_rays
-from ota_skill.vision.voxels import flat_voxel_index, in_bounds, point_to_voxel_index, voxel_centres
+from ota_skill.vision.voxels import expand_bounds, voxel_centres
 
 ROI_SIZE = 0.25
 """Side (m) of the ROI cube whose mean voxel entropy drives the entropy-reduction reward."""
@@ -51,8 +51,14 @@ def ray_occupancy(
     extrinsic_cv: torch.Tensor,
     bounds: torch.Tensor,
     cfg: OccupancyConfig = OccupancyConfig(),
+    within: torch.Tensor | None = None,
 ) -> torch.Tensor:
-    """Log-odds grid (N, R, R, R), axes (x, y, z), of one (N, H, W, 1) mm depth view over the bounds."""
+    """Log-odds grid (N, R, R, R), axes (x, y, z), of one (N, H, W, 1) mm depth view over the bounds.
+
+    With `within` (N, 6) boxes, only the samples of rays crossing a box are cast (plus one sample on
+    each side): voxels lying wholly inside the box get exactly the full grid's values, the rest of the
+    grid is partial. That is how one ROI's entropy is measured at the released resolution cheaply.
+    """
     assert depth.dim() == 4 and depth.shape[-1] == 1, f"depth must be (N, H, W, 1), got {tuple(depth.shape)}"
     n, h, w, _ = depth.shape
     res, s = cfg.resolution, cfg.samples
@@ -61,15 +67,46 @@ def ray_occupancy(
     z_end = torch.where(hit, d, torch.full_like(d, cfg.far))
     # Camera-frame rays have unit z, so ray @ R is the world step per metre of camera depth.
     dirs = pixel_rays(intrinsic_cv, h, w, cfg.stride) @ extrinsic_cv[:, :, :3].float()
-    frac = torch.arange(1, s + 1, device=d.device, dtype=torch.float32) / s
-    steps = z_end[:, :, None, None] * frac[None, None, :, None]
-    points = (camera_centre(extrinsic_cv)[:, None, None, :] + steps * dirs[:, :, None, :]).reshape(n, -1, 3)
-    is_hit = hit[:, :, None] & (torch.arange(s, device=d.device) >= s - cfg.hit_samples)
-    update = torch.where(is_hit, cfg.l_hit, cfg.l_free).reshape(n, -1)
-    update = torch.where(in_bounds(points, bounds), update, torch.zeros_like(update))
-    flat = flat_voxel_index(point_to_voxel_index(points, bounds, res), res)
+    origin = camera_centre(extrinsic_cv)[:, None, :].expand_as(dirs)
+    env = torch.arange(n, device=d.device)[:, None].expand_as(d)
+    if within is None:
+        k = torch.arange(1, s + 1, device=d.device).expand(*d.shape, s)
+        valid = torch.ones(k.shape, dtype=torch.bool, device=d.device)
+    else:
+        first, last = _samples_in_box(origin, dirs, z_end, expand_bounds(within, n, d.device), s)
+        rays = last >= first
+        env, hit, z_end, dirs, origin, first, last = (t[rays] for t in (env, hit, z_end, dirs, origin, first, last))
+        span = int((last - first).max()) + 1 if len(first) else 0
+        k = first[:, None] + torch.arange(span, device=d.device)
+        valid = k <= last[:, None]
+    # Sample k (1..s) lies at camera depth z_end * k / s, as the released code's evenly spaced samples.
+    steps = z_end[..., None] * (k.float() / s)
+    points = origin[..., None, :] + steps[..., None] * dirs[..., None, :]
+    is_hit = hit[..., None] & (k > s - cfg.hit_samples)
+    box = expand_bounds(bounds, n, d.device)[env]
+    lo, hi = box[..., None, :3], box[..., None, 3:]
+    inside = valid & ((points >= lo) & (points < hi)).all(-1)
+    update = torch.where(inside, torch.where(is_hit, cfg.l_hit, cfg.l_free), 0.0)
+    index = torch.nan_to_num(torch.floor((points - lo) / ((hi - lo) / res)).clamp(0, res - 1), nan=0.0).long()
+    flat = ((env[..., None] * res + index[..., 0]) * res + index[..., 1]) * res + index[..., 2]
     grid = torch.zeros(n * res**3, device=d.device).index_add_(0, flat.reshape(-1), update.reshape(-1))
     return grid.reshape(n, res, res, res)
+
+
+def _samples_in_box(origin: torch.Tensor, dirs: torch.Tensor, z_end: torch.Tensor, box: torch.Tensor,
+                    samples: int) -> tuple[torch.Tensor, torch.Tensor]:
+    """First and last sample numbers (1..samples) of each ray (N, R) near its stretch inside box (N, 6)."""
+    lo, hi = box[:, None, :3], box[:, None, 3:]
+    with torch.no_grad():
+        inv = 1.0 / torch.where(dirs.abs() < 1e-9, torch.full_like(dirs, 1e-9), dirs)
+        t0, t1 = (lo - origin) * inv, (hi - origin) * inv
+        enter = torch.minimum(t0, t1).amax(-1).clamp(min=0.0)
+        leave = torch.maximum(t0, t1).amin(-1)
+        spacing = z_end / samples
+        first = torch.floor(enter / spacing).long().clamp(1, samples)
+        last = (torch.ceil(leave / spacing).long() + 1).clamp(max=samples)
+        last = torch.where(leave > enter, last, torch.zeros_like(last))
+    return first, last
 
 
 def occupancy_probability(logodds: torch.Tensor) -> torch.Tensor:
@@ -102,6 +139,28 @@ def roi_entropy(
     mask = roi_mask(bounds, roi_centre, res, roi_size).float()
     entropy = binary_entropy(occupancy_probability(logodds))
     return (entropy * mask).sum((1, 2, 3)) / mask.sum((1, 2, 3))
+
+
+def view_roi_entropy(
+    depth: torch.Tensor,
+    intrinsic_cv: torch.Tensor,
+    extrinsic_cv: torch.Tensor,
+    bounds: torch.Tensor,
+    roi_centre: torch.Tensor,
+    cfg: OccupancyConfig = OccupancyConfig(),
+    roi_size: float = ROI_SIZE,
+) -> torch.Tensor:
+    """Mean voxel entropy (N,) of the ROI cube of one view's grid, casting only the rays that cross it.
+
+    Equal to ``roi_entropy(ray_occupancy(...), ...)``: the cast box is the cube grown by one voxel,
+    so every voxel whose centre lies in the cube is complete.
+    """
+    voxel = (expand_bounds(bounds, roi_centre.shape[0], roi_centre.device)[:, 3:]
+             - expand_bounds(bounds, roi_centre.shape[0], roi_centre.device)[:, :3]) / cfg.resolution
+    half = roi_size / 2 + voxel
+    box = torch.cat([roi_centre - half, roi_centre + half], dim=-1)
+    grid = ray_occupancy(depth, intrinsic_cv, extrinsic_cv, bounds, cfg, within=box)
+    return roi_entropy(grid, bounds, roi_centre, roi_size)
 
 
 def information_gain(entropy_before: torch.Tensor, entropy_after: torch.Tensor) -> torch.Tensor:
