@@ -20,6 +20,7 @@ mount and the task's objects once; ``_initialize_episode`` re-poses them each ep
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from enum import IntEnum
 
@@ -71,8 +72,11 @@ class ActiveCameraEnv(BaseEnv):
     """The 1 m^3 workspace around the viewpoint centre (m): NBV's scene grid, and where act targets may lie."""
     INTERACTION_THRESHOLD = 0.01
     """An act step interacts when a task body moves or a task joint turns by more than this (m or rad)."""
+    REST_QPOS = (0.0, 0.1, 0.0, -1.6, 0.0, 1.7, math.pi / 4, 0.04, 0.04)
+    """Panda joints at reset (rad, m): the open gripper 0.46 m above the table at x = 0, pointing down, so
+    the wrist camera starts out overlooking the workspace (ManiSkill's rest pose holds it at 0.17 m)."""
     ROBOT_INIT_QPOS_NOISE = 0.02
-    """Std of the Gaussian noise added to the Panda's rest joints at reset (rad)."""
+    """Std of the Gaussian noise added to the arm joints of ``REST_QPOS`` at reset (rad)."""
 
     def __init__(self, *args, camera_set: str = "active", viewpoint_grid: str | ViewpointGrid = "paper",
                  executor: ExecutorConfig = ExecutorConfig(), robot_uids: str = "panda_ota",
@@ -137,7 +141,7 @@ class ActiveCameraEnv(BaseEnv):
         with torch.device(self.device):
             b = len(env_idx)
             self.table_scene.table.set_pose(sapien.Pose(p=[-0.12, 0, -0.9196429], q=[0.7071068, 0, 0, 0.7071068]))
-            rest = torch.as_tensor(self.agent.keyframes["rest"].qpos, dtype=torch.float32)
+            rest = torch.tensor(self.REST_QPOS)
             noise = self._batched_episode_rng[env_idx].normal(0, self.ROBOT_INIT_QPOS_NOISE, len(rest))
             qpos = rest + torch.as_tensor(noise, dtype=torch.float32)
             qpos[:, -2:] = rest[-2:]

@@ -7,8 +7,9 @@ so it does not roll) lies on the table in front of the board. The robot grasps t
 above, carries it over the ring and lets go; the ball falls through the ring into the net.
 
 **Occlusion.** The ``front`` camera stands at the far end of the table and sees the back of
-the board: the ring, the net and the ball all lie in the board's shadow (``BOARD_HALF`` is
-wide and low enough; at the extreme yaw a pixel of the ball may show past the board's edge). ``overhead`` looks down into the ring and onto
+the board: the ring, the net, the ball and most of the space above them lie in the board's
+shadow (``BOARD_HALF``: its top, 0.44 m above the table, is above the release pose; at the
+extreme yaw a pixel of the ball may show past the board's edge). ``overhead`` looks down into the ring and onto
 the ball; the wrist looks down at the ball and then through the ring.
 
 **Randomizations.** Stand position (on the table under the board) uniform in ``SPAWN_XY``; yaw about z
@@ -62,7 +63,7 @@ from ota_skill.sim.poses import pose7, rotate, tool_quat, yaw_quat
 class BasketballInHoopEnv(ActiveCameraEnv):
     """Drop a ball through a ring that hangs on the robot side of a backboard."""
 
-    BOARD_HALF = (0.01, 0.17, 0.15)
+    BOARD_HALF = (0.01, 0.17, 0.19)
     """Backboard half sizes (m): thickness, width, height."""
     BOARD_BOTTOM = 0.06
     """Height of the board's lower edge above the table (m)."""

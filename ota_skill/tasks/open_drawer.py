@@ -49,7 +49,7 @@ class OpenDrawerEnv(ActiveCameraEnv):
 
     CHEST_HALF = (0.16, 0.18, 0.23)
     """Chest body half sizes (m): depth along the drawer axis, width, height."""
-    TOP_OVERHANG = 0.13
+    TOP_OVERHANG = 0.2
     """How far the top slab reaches past the drawer fronts (m)."""
     DRAWER_HEIGHTS = (0.115, 0.235, 0.355)
     """Centre heights of the bottom, middle and top drawer fronts above the table (m)."""
