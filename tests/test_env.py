@@ -166,3 +166,15 @@ def test_gymnasium_env_checker_passes(make_env):
     from gymnasium.utils.env_checker import check_env
     env = make_env("press_switch", render_backend="cpu")
     check_env(_RecordedCPUGymWrapper(env.unwrapped), skip_render_check=True)
+
+
+def test_robot_draws_the_wrist_camera_as_its_collision_box_and_starts_high(env):
+    import sapien
+    env.reset(seed=0)
+    base = env.unwrapped
+    link = base.agent.robot.links_map["camera_link"]._objs[0]
+    shapes = link.entity.find_component_by_type(sapien.render.RenderBodyComponent).render_shapes
+    assert [type(s).__name__ for s in shapes] == ["RenderShapeBox"]
+    assert shapes[0].half_size == pytest.approx([0.010025, 0.0495, 0.0115])
+    tcp = base.agent.tcp.pose.p[0]
+    assert 0.4 < float(tcp[2]) < 0.5 and abs(float(tcp[0])) < 0.1  # REST_QPOS: gripper above the workspace
