@@ -4,6 +4,8 @@ Run: python3 benchmarks/bench_vision.py [--calls 50] [--threads 1]
 The view is the OTA camera (fx = 110.85 px, 128x128) at r = 1.2 m, elevation 40 deg, azimuth 0,
 looking at the origin; depth is the table plane z = 0 (pixels that miss it are invalid).
 Budgets: voxelize 5 ms (the brief's target); ray_occupancy at stride 2, 64 samples 500 ms.
+Also timed: the released resolution (stride 1, 128 samples) over the whole grid, and only for
+the ROI cube (view_roi_entropy, what VOR / ASSIG / AIIG measure).
 """
 from __future__ import annotations
 
@@ -14,9 +16,11 @@ from collections.abc import Callable
 
 import torch
 
-from ota_skill.vision import OccupancyConfig, depth_to_points, ray_occupancy, voxelize
+from ota_skill.vision import OccupancyConfig, depth_to_points, ray_occupancy, view_roi_entropy, voxelize
 
 IMG = 128
+ROI = torch.tensor([[0.1, 0.0, 0.1]])
+"""Centre of the timed ROI cube (m): on the table in view."""
 FOCAL = 110.85
 RADIUS = 1.2
 ELEVATION = math.radians(40.0)
@@ -69,6 +73,8 @@ def main() -> None:
         ("ray_occupancy stride 2, 64 samples", lambda: ray_occupancy(depth, k, ext, SCENE_BOUNDS, fast),
          OCCUPANCY_BUDGET_MS),
         ("ray_occupancy stride 1, 128 samples", lambda: ray_occupancy(depth, k, ext, SCENE_BOUNDS, default), None),
+        ("view_roi_entropy 0.25 m ROI, 1/128", lambda: view_roi_entropy(depth, k, ext, SCENE_BOUNDS, ROI, default),
+         None),
     ]
     print(f"{IMG}x{IMG} view, {int(valid.sum())} valid pixels, {args.threads} thread(s), {args.calls} calls each")
     for name, fn, budget in rows:
