@@ -106,7 +106,9 @@ def _chicken_pixels(env, obs, cam):
 def test_overhead_loses_the_chicken_under_the_roof(make_env, seed):
     env = make_env("meat_on_grill", camera_set="front+overhead+wrist+active", render_backend="cpu")
     obs, _ = env.reset(seed=seed)
-    assert _chicken_pixels(env, obs, "overhead") > 5 and _chicken_pixels(env, obs, "front") > 5
+    # on the table the chicken is in the overhead view (the hand, parked above the workspace at the
+    # start, can cover part of it: seed 1 shows 4 pixels), and hidden once it is under the roof
+    assert _chicken_pixels(env, obs, "overhead") > 0 and _chicken_pixels(env, obs, "front") > 5
     success, _ = run_demo(env, seed)
     assert success
     obs = env.unwrapped.get_obs()

@@ -4,9 +4,9 @@
 facing the robot's right (world -y at zero yaw). The robot grasps the bottom drawer's bar
 handle and pulls the drawer out.
 
-**Occlusion.** The chest's top overhangs the drawer fronts, so the ``overhead`` camera sees
-only the top and none of the handles (RLBench's overhead camera cannot see the bottom
-handle). ``front`` sees the fronts edge-on, better or worse with the yaw; the wrist sees the
+**Occlusion.** The chest's top overhangs the drawer fronts by 0.22 m, a worktop over the
+space where the hand grasps and pulls, so the ``overhead`` camera sees only the top and none
+of the handles (RLBench's overhead camera cannot see the bottom handle). ``front`` sees the fronts edge-on, better or worse with the yaw; the wrist sees the
 handle only once the hand is in front of it.
 
 **Randomizations.** Chest centre uniform in ``SPAWN_XY``; yaw about z uniform in
@@ -22,9 +22,10 @@ is what this task implements (``DRAWER = "bottom"``).
 chest is built from boxes with a vertical bar handle (the Panda closes across it: a
 horizontal bar at this height would put the 0.2 m-wide hand into the table). The drawers face
 sideways rather than at the robot so that the front camera sees them edge-on rather than
-from behind, and the chest stands clear of the Panda's rest pose.
+from behind, and the chest stands far enough in +y that the hand, starting above the
+workspace, clears the worktop's edge on its way down to the handle.
 
-**Demo keyframes.** pre-grasp in front of the vertical bar handle; grasp (close); pull out 0.22 m.
+**Demo keyframes.** pre-grasp in front of the vertical bar handle; grasp (close); pull out 0.18 m.
 Demo viewpoints are computed: the ray from each waypoint along the drawer-front normal,
 tilted up by ``VIEW_ELEVATION``, meets the hemisphere.
 """
@@ -49,7 +50,7 @@ class OpenDrawerEnv(ActiveCameraEnv):
 
     CHEST_HALF = (0.16, 0.18, 0.23)
     """Chest body half sizes (m): depth along the drawer axis, width, height."""
-    TOP_OVERHANG = 0.2
+    TOP_OVERHANG = 0.22
     """How far the top slab reaches past the drawer fronts (m)."""
     DRAWER_HEIGHTS = (0.115, 0.235, 0.355)
     """Centre heights of the bottom, middle and top drawer fronts above the table (m)."""
@@ -61,7 +62,7 @@ class OpenDrawerEnv(ActiveCameraEnv):
     """Radius and half length of the vertical bar handle (m)."""
     DRAWER_TRAVEL = 0.25
     """Prismatic joint range of each drawer (m)."""
-    SPAWN_XY = ((-0.12, 0.45), (-0.02, 0.50))
+    SPAWN_XY = ((-0.12, 0.55), (-0.02, 0.60))
     """(low, high) of the chest centre (x, y) (m)."""
     YAW_RANGE = (-math.pi / 8, math.pi / 8)
     """(low, high) of the chest yaw about z (rad), RLBench's base_rotation_bounds."""
@@ -71,7 +72,7 @@ class OpenDrawerEnv(ActiveCameraEnv):
     """Variation 0."""
     PREGRASP_DISTANCE = 0.08
     """Pre-grasp stand-off in front of the handle (m)."""
-    PULL_DISTANCE = 0.22
+    PULL_DISTANCE = 0.18
     """How far the demo pulls the handle (m)."""
     VIEW_ELEVATION = math.radians(30.0)
     """Upward tilt of the demo view ray from the drawer-front normal (rad)."""
