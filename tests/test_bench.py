@@ -41,3 +41,21 @@ def test_unknown_method_is_an_argument_error(capsys):
     with pytest.raises(SystemExit):
         bench_main(["--methods", "dqn_plus", "--tasks", "press_switch"])
     assert "unknown method" in capsys.readouterr().err
+
+
+def test_ray_executor_on_a_local_instance_writes_to_the_same_csv(smoke_bench, tmp_path):
+    ray = pytest.importorskip("ray")
+    root, _ = smoke_bench
+    results = root / "lb" / "results.csv"
+    args = ["--tasks", "press_switch", "--methods", "c2f_front", "--profile", "smoke", "--seeds", "1", "--episodes", "1",
+            "--results", str(results), "--runs", str(tmp_path / "runs"), "--executor", "ray"]
+    before = read_results(results).set_index("method")
+    try:
+        assert bench_main(args) == 0
+    finally:
+        ray.shutdown()
+    after = read_results(results).set_index("method")
+    assert sorted(after.index) == sorted(before.index)  # its own row replaced, the others untouched
+    assert after.drop("c2f_front").equals(before.drop("c2f_front"))
+    row = after.loc["c2f_front"]
+    assert row.profile == "smoke" and row.episodes == 1 and 1 <= row.el <= 10 and row.run_id != ""
