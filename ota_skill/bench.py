@@ -37,6 +37,9 @@ PROFILES = ("smoke", "quick", "paper")
 """Training budgets, as ``ota_skill.train`` defines them."""
 DEFAULT_EPISODES = {"smoke": 2, "quick": 10, "paper": 100}
 """Evaluation episodes per seed when --episodes is not given (paper: 100 x 3 seeds)."""
+DEFAULT_SEEDS = {"smoke": 1, "quick": 1, "paper": 3}
+"""Training seeds per (method, task) when --seeds is not given: the paper's 3 on GPUs; one on CPU,
+so that quick's 8 x 8 grid is 64 runs."""
 ESTIMATED_SECONDS = {"smoke": 60, "quick": 110, "paper": 6 * 3600}
 """Rough wall time of one run (train + evaluate) per profile, for the plan: smoke and quick on
 2 CPU cores, paper on one GPU (see README for the measured values)."""
@@ -127,7 +130,8 @@ def plan(args) -> list[Run]:
     for t in task_names:
         tasks.env_id(t)
     episodes = args.episodes or DEFAULT_EPISODES[args.profile]
-    return [Run(m, t, s, args.profile, episodes) for m in methods for t in task_names for s in range(args.seeds)]
+    seeds = args.seeds or DEFAULT_SEEDS[args.profile]
+    return [Run(m, t, s, args.profile, episodes) for m in methods for t in task_names for s in range(seeds)]
 
 
 def finished_ids(results: Path) -> set[str]:
@@ -149,7 +153,7 @@ def main(argv=None) -> int:
     p.add_argument("--all", action="store_true", help="every method in baselines/ on every task")
     p.add_argument("--tasks", help="comma-separated task names")
     p.add_argument("--methods", help="comma-separated method names")
-    p.add_argument("--seeds", type=int, default=3, help="training seeds per (method, task) (default 3)")
+    p.add_argument("--seeds", type=int, help=f"training seeds per (method, task) (default {DEFAULT_SEEDS})")
     p.add_argument("--profile", choices=PROFILES, default="quick")
     p.add_argument("--episodes", type=int, help=f"evaluation episodes per seed (default {DEFAULT_EPISODES})")
     p.add_argument("--executor", choices=("local", "ray"), default="local")
@@ -161,7 +165,7 @@ def main(argv=None) -> int:
     args = p.parse_args(argv)
     if args.episodes is not None and args.episodes < 1:
         p.error("--episodes must be >= 1")
-    if args.seeds < 1:
+    if args.seeds is not None and args.seeds < 1:
         p.error("--seeds must be >= 1")
     if args.wandb:
         import os
@@ -171,7 +175,8 @@ def main(argv=None) -> int:
         from ota_skill.submissions import SubmissionError
         episodes = args.episodes or DEFAULT_EPISODES[args.profile]
         try:
-            rows, views = evaluate_submission(args.submission, args.profile, episodes, args.seeds,
+            rows, views = evaluate_submission(args.submission, args.profile, episodes,
+                                              args.seeds or DEFAULT_SEEDS[args.profile],
                                               args.tasks.split(",") if args.tasks else None)
         except SubmissionError as e:
             print(f"bench: {e}", file=sys.stderr)
