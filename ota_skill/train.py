@@ -54,7 +54,7 @@ from ota_skill.demos.storage import DEFAULT_ROOT, DemoStore, task_version
 from ota_skill.files import atomic_path, atomic_write_text
 from ota_skill.sim.active_env import ActiveCameraEnv
 from ota_skill.sim.executor import Status
-from ota_skill.vision.occupancy import OccupancyConfig
+from ota_skill.vision.occupancy import OccupancyConfig, roi_entropy
 
 
 @dataclass(frozen=True)
@@ -225,8 +225,8 @@ class OnlineRunner:
         r_e = zeros
         if cfg.choose_view:
             before = augment.obs_logodds(obs_t, stack.cameras, bounds, self.occupancy).cpu()
-            r_e = rewards.entropy_reward(rewards.roi_view_entropy(before, bounds, roi, cfg.roi_size),
-                                         rewards.roi_view_entropy(after, bounds, roi, cfg.roi_size), cfg.entropy_k)
+            r_e = rewards.entropy_reward(roi_entropy(before, bounds, roi, cfg.roi_size),
+                                         roi_entropy(after, bounds, roi, cfg.roi_size), cfg.entropy_k)
         return r_e + r_i, r_i
 
 

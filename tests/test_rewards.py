@@ -8,6 +8,7 @@ import pytest
 import torch
 
 from ota_skill.agents import rewards
+from ota_skill.vision.occupancy import roi_entropy
 
 BOUNDS = torch.tensor([-0.5, -0.5, -0.15, 0.5, 0.5, 0.85])
 RES = 20
@@ -52,8 +53,8 @@ def roi_grid(value_inside: float, roi=(0.0, 0.0, 0.35)) -> torch.Tensor:
 
 def test_entropy_of_unknown_and_certain_roi():
     roi = torch.tensor([[0.0, 0.0, 0.35]])
-    unknown = rewards.roi_view_entropy(roi_grid(0.0), BOUNDS, roi)
-    certain = rewards.roi_view_entropy(roi_grid(20.0), BOUNDS, roi)
+    unknown = roi_entropy(roi_grid(0.0), BOUNDS, roi)
+    certain = roi_entropy(roi_grid(20.0), BOUNDS, roi)
     assert unknown.item() == pytest.approx(1.0) and certain.item() == pytest.approx(0.0, abs=1e-6)
     # moving from an unknown view to one that sees the ROI: r_e = 1 bit
     assert rewards.entropy_reward(unknown, certain).item() == pytest.approx(1.0, abs=1e-6)
@@ -73,7 +74,7 @@ def test_roi_statistics_match_the_direct_computation():
     roi = torch.rand(60, 3, generator=gen) * 1.6 - 0.8 + torch.tensor([0.0, 0.0, 0.35])
     grid = torch.randint(0, 3, (60,), generator=gen)
     stats = rewards.ROIStatistics(logodds, BOUNDS)
-    fast, slow = stats.entropy_of(grid, roi), rewards.roi_view_entropy(logodds[grid], BOUNDS, roi)
+    fast, slow = stats.entropy_of(grid, roi), roi_entropy(logodds[grid], BOUNDS, roi)
     assert torch.equal(fast.isnan(), slow.isnan()) and fast.isnan().any() and (~fast.isnan()).any()
     torch.testing.assert_close(fast[~fast.isnan()], slow[~slow.isnan()], atol=1e-5, rtol=0)
     assert torch.equal(stats.nonempty(grid, roi), rewards.roi_nonempty(logodds[grid], BOUNDS, roi))

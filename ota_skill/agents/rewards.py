@@ -25,7 +25,6 @@ from ota_skill.vision.occupancy import (
     binary_entropy,
     occupancy_probability,
     ray_occupancy,
-    roi_entropy,
     roi_mask,
 )
 
@@ -70,22 +69,10 @@ def entropy_reward(entropy_before: torch.Tensor, entropy_after: torch.Tensor, k:
     return torch.nan_to_num(gain, nan=0.0)
 
 
-def view_logodds(depth: torch.Tensor, intrinsic: torch.Tensor, extrinsic: torch.Tensor, bounds: torch.Tensor,
-                 config: OccupancyConfig) -> torch.Tensor:
-    """Log-odds grid (N, R, R, R) of one camera view: (N, H, W, 1) mm depth, (N, 3, 3) and (N, 3, 4) cv matrices."""
-    return ray_occupancy(depth, intrinsic, extrinsic, bounds, config)
-
-
 def views_logodds(views: list[tuple[torch.Tensor, torch.Tensor, torch.Tensor]], bounds: torch.Tensor,
                   config: OccupancyConfig) -> torch.Tensor:
     """Log-odds grid of several cameras seen at once: the sum of their grids (independent evidence)."""
-    return sum(view_logodds(d, k, e, bounds, config) for d, k, e in views)
-
-
-def roi_view_entropy(logodds: torch.Tensor, bounds: torch.Tensor, roi: torch.Tensor,
-                     roi_size: float = ROI_SIZE) -> torch.Tensor:
-    """E (N,): mean voxel entropy (bits) of the ROI cube around roi (N, 3) in a log-odds grid (NaN if empty)."""
-    return roi_entropy(logodds, bounds, roi, roi_size)
+    return sum(ray_occupancy(d, k, e, bounds, config) for d, k, e in views)
 
 
 # -- many ROIs per grid: box sums over a summed-volume table ------------------------------------------
@@ -123,7 +110,7 @@ def box_sum(table: torch.Tensor, grid: torch.Tensor, lo: torch.Tensor, hi: torch
 class ROIStatistics:
     """ROI entropy and non-emptiness of many (grid, ROI) pairs from F log-odds grids, in O(1) per ROI.
 
-    Gives the same values as `roi_view_entropy` and `roi_nonempty` (voxel centres inside the cube), but
+    Gives the same values as `vision.roi_entropy` and `roi_nonempty` (voxel centres inside the cube), but
     builds each grid's summed volumes once, so the many ROIs of demo augmentation cost no grid passes.
     """
 
