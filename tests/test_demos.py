@@ -87,3 +87,17 @@ def test_task_version_ignores_docstrings_but_not_code():
     b = 'def f():\n    """Other doc."""\n    X = 1\n    return X\n'
     c = 'def f():\n    X = 2\n    return X\n'
     assert _code_only(a) == _code_only(b) != _code_only(c)
+
+
+def test_task_version_covers_shared_task_helpers(monkeypatch):
+    # the meat tasks build their grill in ota_skill/tasks/_grill.py: editing it must re-key their demos
+    from pathlib import Path
+
+    import ota_skill.tasks as tasks
+    from ota_skill.demos.storage import task_version
+    grill = Path(tasks.__file__).parent / "_grill.py"
+    before = task_version(tasks.env_class("meat_off_grill"))
+    original = Path.read_text
+    monkeypatch.setattr(Path, "read_text", lambda self, *a, **k: original(self, *a, **k)
+                        + ("\nEDITED = 1\n" if self == grill else ""))
+    assert task_version(tasks.env_class("meat_off_grill")) != before
