@@ -19,6 +19,7 @@ from __future__ import annotations
 import argparse
 import hashlib
 import json
+import shutil
 import sys
 import time
 from dataclasses import dataclass
@@ -76,17 +77,30 @@ def device_name() -> str:
     return f"cpu: {os.cpu_count()} cores"
 
 
-def trained(run_dir: Path) -> bool:
-    """Whether a run directory holds a finished training run."""
-    from ota_skill.train import CHECKPOINT, read_checkpoint
-    return (run_dir / CHECKPOINT).exists() and bool(read_checkpoint(run_dir)[1].get("finished"))
+def trained(run: Run, run_dir: Path) -> bool:
+    """Whether `run_dir` holds a finished training run of exactly this run's config.
+
+    A directory trained under another config or task version (the code changed since) is moved
+    aside to `<dir>.stale` (replacing an older one), so the run trains afresh.
+    """
+    from ota_skill.train import CHECKPOINT, read_checkpoint, run_config
+    if not (run_dir / CHECKPOINT).exists():
+        return False
+    saved = json.loads((run_dir / "config.json").read_text())
+    if saved != run_config(run.task, run.method, run.seed, run.profile):
+        stale = run_dir.with_name(run_dir.name + ".stale")
+        shutil.rmtree(stale, ignore_errors=True)
+        run_dir.rename(stale)
+        print(f"{run_dir}: trained under another config or task version; moved to {stale.name}, retraining")
+        return False
+    return bool(read_checkpoint(run_dir)[1].get("finished"))
 
 
 def execute(run: Run, runs_root: str, use_wandb: bool = False) -> tuple[list[dict], list[dict]]:
     """Train (or resume / reuse) and evaluate one run; returns its results and viewpoint rows."""
     from ota_skill.train import load_policy, resolve, train
     run_dir = run.run_dir(Path(runs_root))
-    if not trained(run_dir):
+    if not trained(run, run_dir):
         train(run.task, run.method, run.seed, run.profile, run_dir, resume=True, use_wandb=use_wandb, progress=False)
     policy = load_policy(run_dir)
     records = evaluate(policy, run.task, run.seed, run.episodes)

@@ -288,6 +288,13 @@ def _wandb_run(run_dir: Path, name: str, config: dict):
 
 
 # -- the trainer -------------------------------------------------------------------------------------
+def run_config(task: str, method: str | MethodConfig, seed: int, profile: str) -> dict:
+    """What a run directory's `config.json` records: everything that determines the training run."""
+    cfg = resolve(method, profile)
+    return {"task": task, "method": cfg.name, "seed": seed, "profile": profile,
+            "demo_version": task_version(tasks.env_class(task)), "config": cfg.to_dict()}
+
+
 def train(task: str, method: str, seed: int = 0, profile: str = "quick", run_dir: str | Path | None = None,
           resume: bool = False, use_wandb: bool = False, demo_root: str | Path = DEFAULT_ROOT,
           device: str | None = None, progress: bool = True,
@@ -304,8 +311,7 @@ def train(task: str, method: str, seed: int = 0, profile: str = "quick", run_dir
     name = f"{task}__{cfg.name}__{seed}__{profile}"
     run_dir = Path(run_dir or Path("runs") / name)
     run_dir.mkdir(parents=True, exist_ok=True)
-    resolved = {"task": task, "method": cfg.name, "seed": seed, "profile": profile,
-                "demo_version": task_version(tasks.env_class(task)), "config": cfg.to_dict()}
+    resolved = run_config(task, method, seed, profile)
     has_checkpoint = (run_dir / CHECKPOINT).exists()
     if has_checkpoint and not resume:
         raise FileExistsError(f"{run_dir} already holds a run: pass resume=True (--resume) or another run_dir")

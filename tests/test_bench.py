@@ -59,3 +59,22 @@ def test_ray_executor_on_a_local_instance_writes_to_the_same_csv(smoke_bench, tm
     assert after.drop("c2f_front").equals(before.drop("c2f_front"))
     row = after.loc["c2f_front"]
     assert row.profile == "smoke" and row.episodes == 1 and 1 <= row.el <= 10 and row.run_id != ""
+
+
+def test_a_run_trained_under_another_task_version_is_set_aside_not_reused(smoke_bench, tmp_path):
+    import json
+    import shutil
+
+    from ota_skill.bench import Run, trained
+    root, _ = smoke_bench
+    run = Run("c2f_front", "press_switch", 0, "smoke", 1)
+    fresh = tmp_path / "fresh"
+    shutil.copytree(run.run_dir(root / "runs"), fresh)
+    assert trained(run, fresh)
+    old = tmp_path / "old"
+    shutil.copytree(fresh, old)
+    config = json.loads((old / "config.json").read_text())
+    config["demo_version"] = "0" * 12  # as if the task's code changed after training
+    (old / "config.json").write_text(json.dumps(config))
+    assert not trained(run, old)
+    assert not old.exists() and (tmp_path / "old.stale" / "checkpoint.safetensors").exists()
