@@ -18,6 +18,7 @@ import contextlib
 import csv
 import datetime
 import fcntl
+import functools
 import math
 import subprocess
 import sys
@@ -122,7 +123,7 @@ RESULTS_SCHEMA: tuple[Column, ...] = _KEY_COLUMNS + (
     Column("demos", "int", "demonstrations per task used in training", low=0),
     Column("device", "str", "where it ran, e.g. `cpu` or `cuda (NVIDIA H100)`"),
     Column("package_version", "str", "`ota_skill.__version__`"),
-    Column("git_commit", "str", "commit of the code (`unknown` outside git)"),
+    Column("git_commit", "str", "commit of the code loaded by the run, `+dirty` with uncommitted changes (`unknown` outside git)"),
     Column("date", "date", "when the evaluation finished"),
     Column("run_id", "str", "id of the run, linking the row to its logs and checkpoints"),
     Column("notes", "str", "free text", nullable=True),
@@ -316,14 +317,22 @@ def upsert_viewpoints(path: str | Path, rows: Iterable[dict]) -> pd.DataFrame:
     return _upsert(Path(path), rows, VIEWPOINTS_SCHEMA, _VIEWPOINTS_UNIQUE)
 
 
+@functools.cache
 def _git_commit() -> str:
-    """HEAD of the checkout this package runs from, or `unknown`."""
+    """HEAD of the checkout this package runs from, `+dirty` when tracked files differ from it, or `unknown`.
+
+    Read once per process, when the first row is stamped, so a commit made while a long bench runs
+    does not relabel rows produced by the code that was loaded.
+    """
+    here = Path(__file__).parent
     try:
-        out = subprocess.run(["git", "rev-parse", "HEAD"], cwd=Path(__file__).parent, capture_output=True,
-                             text=True, timeout=10)
+        head, status = (subprocess.run(["git", *cmd], cwd=here, capture_output=True, text=True, timeout=10)
+                        for cmd in (["rev-parse", "HEAD"], ["status", "--porcelain", "--untracked-files=no"]))
     except (OSError, subprocess.TimeoutExpired):
         return "unknown"
-    return out.stdout.strip() if out.returncode == 0 else "unknown"
+    if head.returncode != 0:
+        return "unknown"
+    return head.stdout.strip() + ("+dirty" if status.stdout.strip() else "")
 
 
 def result_row(summary: dict[str, float], *, method: str, task: str, seed: int, profile: str, episodes: int,

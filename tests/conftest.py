@@ -53,3 +53,25 @@ def run_demo(env, seed: int):
         if bool(info["fail"][0]):
             break
     return bool(info["success"][0]), info
+
+
+def step_pose(env, pose7: torch.Tensor, gripper_open: torch.Tensor, view: torch.Tensor | None = None):
+    """One observe step (to `view`, default: the camera stays) then one act step; returns (obs, info) of the act."""
+    env.step({"view": env.unwrapped.viewpoint if view is None else view})
+    obs, _, _, _, info = env.step({"pose": torch.cat([pose7, gripper_open[:, None]], -1)})
+    return obs, info
+
+
+def hold_still(env, steps: int = 2):
+    """`steps` episode steps that keep the camera and command the gripper's current pose, open; the last info."""
+    info = {}
+    for _ in range(steps):
+        _, info = step_pose(env, env.unwrapped.agent.tcp.pose.raw_pose, torch.ones(env.unwrapped.num_envs))
+    return info
+
+
+def pixels_of(env, obs, camera: str, name: str) -> int:
+    """Segmentation pixels of camera showing the objects (actors or links) whose name ends with `name`."""
+    ids = [i for i, o in env.unwrapped.segmentation_id_map.items() if getattr(o, "name", "").endswith(name)]
+    seg = obs["sensor_data"][camera]["segmentation"]
+    return int(sum((seg == i).sum() for i in ids))

@@ -1,9 +1,8 @@
-"""OTA-MeatOffGrill-v1: construction, seeding, the scripted demo, a do-nothing episode and the
+"""OTA-MeatOffGrill-v1: construction, seeding, the scripted demo, and the
 occlusion (overhead and wrist never see the chicken at reset; front and the demo view do)."""
 
 from __future__ import annotations
 
-import gymnasium as gym
 import pytest
 import torch
 
@@ -11,29 +10,20 @@ import ota_skill.tasks  # noqa: F401  (registers the environments)
 from ota_skill.tasks import _grill as grill
 from ota_skill.tasks.meat_off_grill import MeatOffGrillEnv
 
-from .conftest import run_demo
+from .conftest import pixels_of, run_demo, step_pose
 
-ENV_ID = "OTA-MeatOffGrill-v1"
-
-
-@pytest.fixture(scope="module")
-def env():
-    e = gym.make(ENV_ID, render_backend="none", obs_mode="state_dict")
-    yield e
-    e.close()
+TASK = "meat_off_grill"
 
 
-def act(env, pose7: torch.Tensor, gripper_open: torch.Tensor):
-    """One observe step (camera unchanged) then one act step; returns the act step's info."""
-    env.step({"view": env.unwrapped.viewpoint})
-    return env.step({"pose": torch.cat([pose7, gripper_open[:, None]], -1)})[-1]
+@pytest.fixture
+def env(make_env):
+    return make_env(TASK, render_backend="none", obs_mode="state_dict")
 
 
 def test_constructs_resets_steps(env):
     obs, _ = env.reset(seed=0)
     assert {"grill_pose", "chicken_pose", "steak_pose"} <= set(obs["extra"])
-    tcp = env.unwrapped.agent.tcp.pose
-    info = act(env, torch.cat([tcp.p, tcp.q], -1), torch.ones(1))
+    _, info = step_pose(env, env.unwrapped.agent.tcp.pose.raw_pose, torch.ones(1))
     assert int(info["execution_status"][0]) == 0
 
 
@@ -87,27 +77,13 @@ def test_demo_succeeds(env, seed):
     assert success, {k: v.tolist() for k, v in info.items()}
 
 
-def test_do_nothing_does_not_succeed(env):
-    env.reset(seed=0)
-    for _ in range(2):
-        tcp = env.unwrapped.agent.tcp.pose
-        info = act(env, torch.cat([tcp.p, tcp.q], -1), torch.ones(1))
-    assert not bool(info["success"][0]) and not bool(info["fail"][0])
-
-
-def _chicken_pixels(env, obs, cam):
-    ids = [i for i, o in env.unwrapped.segmentation_id_map.items() if getattr(o, "name", "").endswith("chicken")]
-    seg = obs["sensor_data"][cam]["segmentation"]
-    return int(sum((seg == i).sum() for i in ids))
-
-
 @pytest.mark.parametrize("seed", [0, 1])
 def test_only_front_and_the_demo_view_see_the_chicken(make_env, seed):
     env = make_env("meat_off_grill", camera_set="front+overhead+wrist+active", render_backend="cpu")
     obs, _ = env.reset(seed=seed)
-    assert _chicken_pixels(env, obs, "overhead") == 0
-    assert _chicken_pixels(env, obs, "wrist") == 0
-    assert _chicken_pixels(env, obs, "front") > 5
+    assert pixels_of(env, obs, "overhead", "chicken") == 0
+    assert pixels_of(env, obs, "wrist", "chicken") == 0
+    assert pixels_of(env, obs, "front", "chicken") > 5
     grasp = next(kf for kf in env.unwrapped.demo_keyframes() if kf.name == "grasp")
     env.unwrapped.set_viewpoint(grasp.view)
-    assert _chicken_pixels(env, env.unwrapped.get_obs(), "active") > 5
+    assert pixels_of(env, env.unwrapped.get_obs(), "active", "chicken") > 5

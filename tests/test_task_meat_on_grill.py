@@ -1,9 +1,8 @@
-"""OTA-MeatOnGrill-v1: construction, seeding, the scripted demo, a do-nothing episode and the
+"""OTA-MeatOnGrill-v1: construction, seeding, the scripted demo, and the
 occlusion (once the chicken lies on the grate, overhead cannot see it; front can)."""
 
 from __future__ import annotations
 
-import gymnasium as gym
 import pytest
 import torch
 
@@ -11,29 +10,20 @@ import ota_skill.tasks  # noqa: F401  (registers the environments)
 from ota_skill.tasks import _grill as grill
 from ota_skill.tasks.meat_on_grill import MeatOnGrillEnv
 
-from .conftest import run_demo
+from .conftest import pixels_of, run_demo, step_pose
 
-ENV_ID = "OTA-MeatOnGrill-v1"
-
-
-@pytest.fixture(scope="module")
-def env():
-    e = gym.make(ENV_ID, render_backend="none", obs_mode="state_dict")
-    yield e
-    e.close()
+TASK = "meat_on_grill"
 
 
-def act(env, pose7: torch.Tensor, gripper_open: torch.Tensor):
-    """One observe step (camera unchanged) then one act step; returns the act step's info."""
-    env.step({"view": env.unwrapped.viewpoint})
-    return env.step({"pose": torch.cat([pose7, gripper_open[:, None]], -1)})[-1]
+@pytest.fixture
+def env(make_env):
+    return make_env(TASK, render_backend="none", obs_mode="state_dict")
 
 
 def test_constructs_resets_steps(env):
     obs, _ = env.reset(seed=0)
     assert {"grill_pose", "chicken_pose", "steak_pose"} <= set(obs["extra"])
-    tcp = env.unwrapped.agent.tcp.pose
-    info = act(env, torch.cat([tcp.p, tcp.q], -1), torch.ones(1))
+    _, info = step_pose(env, env.unwrapped.agent.tcp.pose.raw_pose, torch.ones(1))
     assert int(info["execution_status"][0]) == 0
 
 
@@ -88,29 +78,15 @@ def test_demo_succeeds(env, seed):
     assert success, {k: v.tolist() for k, v in info.items()}
 
 
-def test_do_nothing_does_not_succeed(env):
-    env.reset(seed=0)
-    for _ in range(2):
-        tcp = env.unwrapped.agent.tcp.pose
-        info = act(env, torch.cat([tcp.p, tcp.q], -1), torch.ones(1))
-    assert not bool(info["success"][0]) and not bool(info["fail"][0])
-
-
-def _chicken_pixels(env, obs, cam):
-    ids = [i for i, o in env.unwrapped.segmentation_id_map.items() if getattr(o, "name", "").endswith("chicken")]
-    seg = obs["sensor_data"][cam]["segmentation"]
-    return int(sum((seg == i).sum() for i in ids))
-
-
 @pytest.mark.parametrize("seed", [0, 1])
 def test_overhead_loses_the_chicken_under_the_roof(make_env, seed):
     env = make_env("meat_on_grill", camera_set="front+overhead+wrist+active", render_backend="cpu")
     obs, _ = env.reset(seed=seed)
     # on the table the chicken is in the overhead view (the hand, parked above the workspace at the
     # start, can cover part of it: seed 1 shows 4 pixels), and hidden once it is under the roof
-    assert _chicken_pixels(env, obs, "overhead") > 0 and _chicken_pixels(env, obs, "front") > 5
+    assert pixels_of(env, obs, "overhead", "chicken") > 0 and pixels_of(env, obs, "front", "chicken") > 5
     success, _ = run_demo(env, seed)
     assert success
     obs = env.unwrapped.get_obs()
-    assert _chicken_pixels(env, obs, "overhead") == 0
-    assert _chicken_pixels(env, obs, "front") > 5
+    assert pixels_of(env, obs, "overhead", "chicken") == 0
+    assert pixels_of(env, obs, "front", "chicken") > 5

@@ -2,19 +2,15 @@
 
 import pytest
 
-
-def _pixels_of(env, obs, cam, link_suffix):
-    ids = [i for i, o in env.unwrapped.segmentation_id_map.items() if getattr(o, "name", "").endswith(link_suffix)]
-    seg = obs["sensor_data"][cam]["segmentation"]
-    return int(sum((seg == i).sum() for i in ids))
+from .conftest import pixels_of
 
 
 @pytest.mark.parametrize("seed", [0, 1, 2])
 def test_overhead_never_sees_the_bottom_drawer(make_env, seed):
     env = make_env("open_drawer", camera_set="front+overhead+wrist+active", render_backend="cpu")
     obs, _ = env.reset(seed=seed)
-    assert _pixels_of(env, obs, "overhead", "drawer_bottom") == 0
+    assert pixels_of(env, obs, "overhead", "drawer_bottom") == 0
     kf = env.unwrapped.demo_keyframes()[0]
     env.unwrapped.set_viewpoint(kf.view)
     obs = env.unwrapped.get_obs()
-    assert _pixels_of(env, obs, "active", "drawer_bottom") > 20  # the demo viewpoint looks at the handle
+    assert pixels_of(env, obs, "active", "drawer_bottom") > 20  # the demo viewpoint looks at the handle

@@ -13,7 +13,7 @@ from mani_skill.utils.structs.pose import Pose
 from ota_skill.sim.poses import rotate
 from ota_skill.tasks.put_rubbish_in_bin import PutRubbishInBinEnv
 
-from .conftest import run_demo
+from .conftest import pixels_of, run_demo, step_pose
 
 TASK = "put_rubbish_in_bin"
 
@@ -35,9 +35,7 @@ def _slot_of(u, body) -> int:
 def test_constructs_resets_steps(env):
     obs, _ = env.reset(seed=0)
     assert "rubbish_pose" in obs["extra"] and obs["extra"]["tomato_poses"].shape == (1, 14)
-    tcp = env.unwrapped.agent.tcp.pose.raw_pose
-    env.step({"view": env.unwrapped.viewpoint})
-    info = env.step({"pose": torch.cat([tcp, torch.ones(1, 1)], -1)})[-1]
+    _, info = step_pose(env, env.unwrapped.agent.tcp.pose.raw_pose, torch.ones(1))
     assert int(info["execution_status"][0]) == 0 and not bool(info["interacted"][0])
 
 
@@ -85,20 +83,6 @@ def test_scripted_demo_succeeds(env, seed):
     assert success, f"status {info['execution_status'].tolist()}"
 
 
-def test_doing_nothing_does_not_succeed(env):
-    env.reset(seed=0)
-    tcp = env.unwrapped.agent.tcp.pose.raw_pose
-    for _ in range(2):
-        env.step({"view": env.unwrapped.viewpoint})
-        info = env.step({"pose": torch.cat([tcp, torch.ones(1, 1)], -1)})[-1]
-    assert not bool(info["success"][0]) and not bool(info["fail"][0])
-
-
-def _pixels_of(env, obs, cam, name):
-    ids = [i for i, o in env.unwrapped.segmentation_id_map.items() if getattr(o, "name", "") == name]
-    return int(sum((obs["sensor_data"][cam]["segmentation"] == i).sum() for i in ids))
-
-
 def test_wrist_does_not_see_the_bin_at_the_rubbish(make_env):
     env = make_env(TASK, camera_set="front+overhead+wrist+active", render_backend="cpu")
     for seed in (0, 1):
@@ -108,5 +92,5 @@ def test_wrist_does_not_see_the_bin_at_the_rubbish(make_env):
             env.step({"view": kf.view})
             obs = env.step({"pose": torch.cat([kf.pose, kf.gripper_open[:, None]], -1)})[0]
             assert obs["sensor_data"]["wrist"]["rgb"].shape == (1, 128, 128, 3)
-            assert _pixels_of(env, obs, "wrist", "bin") == 0
-            assert _pixels_of(env, obs, "front", "bin") > 50 and _pixels_of(env, obs, "overhead", "bin") > 20
+            assert pixels_of(env, obs, "wrist", "bin") == 0
+            assert pixels_of(env, obs, "front", "bin") > 50 and pixels_of(env, obs, "overhead", "bin") > 20

@@ -10,7 +10,7 @@ import torch
 
 from ota_skill.tasks.take_money_out_safe import TakeMoneyOutSafeEnv
 
-from .conftest import run_demo
+from .conftest import pixels_of, run_demo, step_pose
 
 TASK = "take_money_out_safe"
 
@@ -23,9 +23,7 @@ def env(make_env):
 def test_constructs_resets_steps(env):
     obs, _ = env.reset(seed=0)
     assert "notes_pose" in obs["extra"] and "safe_pose" in obs["extra"]
-    tcp = env.unwrapped.agent.tcp.pose.raw_pose
-    env.step({"view": env.unwrapped.viewpoint})
-    info = env.step({"pose": torch.cat([tcp, torch.ones(1, 1)], -1)})[-1]
+    _, info = step_pose(env, env.unwrapped.agent.tcp.pose.raw_pose, torch.ones(1))
     assert int(info["execution_status"][0]) == 0 and not bool(info["interacted"][0])
 
 
@@ -74,27 +72,13 @@ def test_holding_the_bundle_over_the_placement_area_is_not_success(env):
     assert not bool(info["success"][0])
 
 
-def test_doing_nothing_does_not_succeed(env):
-    env.reset(seed=0)
-    tcp = env.unwrapped.agent.tcp.pose.raw_pose
-    for _ in range(2):
-        env.step({"view": env.unwrapped.viewpoint})
-        info = env.step({"pose": torch.cat([tcp, torch.ones(1, 1)], -1)})[-1]
-    assert not bool(info["success"][0]) and not bool(info["fail"][0])
-
-
-def _pixels_of(env, obs, cam, name):
-    ids = [i for i, o in env.unwrapped.segmentation_id_map.items() if getattr(o, "name", "") == name]
-    return int(sum((obs["sensor_data"][cam]["segmentation"] == i).sum() for i in ids))
-
-
 def test_overhead_never_sees_the_bottom_bundle(make_env):
     env = make_env(TASK, camera_set="front+overhead+wrist+active", render_backend="cpu")
     for seed in (0, 1):
         obs, _ = env.reset(seed=seed)
         assert obs["sensor_data"]["overhead"]["rgb"].shape == (1, 128, 128, 3)
-        assert _pixels_of(env, obs, "overhead", "dollar_stack0") == 0
+        assert pixels_of(env, obs, "overhead", "dollar_stack0") == 0
         env.unwrapped.set_viewpoint(env.unwrapped.demo_keyframes()[0].view)
         obs = env.unwrapped.get_obs()
         # the bundle covers ~25 px from 1.2 m away: the demo viewpoint sees it inside the shelf
-        assert _pixels_of(env, obs, "active", "dollar_stack0") > 5
+        assert pixels_of(env, obs, "active", "dollar_stack0") > 5

@@ -1,4 +1,4 @@
-"""OTA-UnplugCharger-v1: construction, seeding, the scripted demo, a do-nothing episode and the
+"""OTA-UnplugCharger-v1: construction, seeding, the scripted demo, and the
 front camera's occlusion (it must never see the charger at reset)."""
 
 from __future__ import annotations
@@ -10,30 +10,21 @@ import torch
 import ota_skill.tasks  # noqa: F401  (registers the environments)
 from ota_skill.tasks.unplug_charger import UnplugChargerEnv
 
-from .conftest import run_demo
+from .conftest import run_demo, step_pose
 
+TASK = "unplug_charger"
 ENV_ID = "OTA-UnplugCharger-v1"
 
 
-@pytest.fixture(scope="module")
-def env():
-    e = gym.make(ENV_ID, render_backend="none", obs_mode="state_dict")
-    yield e
-    e.close()
-
-
-def act(env, pose7: torch.Tensor, gripper_open: torch.Tensor):
-    """One observe step (camera unchanged) then one act step; returns the act step's info."""
-    base = env.unwrapped
-    env.step({"view": base.viewpoint})
-    return env.step({"pose": torch.cat([pose7, gripper_open[:, None]], -1)})[-1]
+@pytest.fixture
+def env(make_env):
+    return make_env(TASK, render_backend="none", obs_mode="state_dict")
 
 
 def test_constructs_resets_steps(env):
     obs, _ = env.reset(seed=0)
     assert "charger_pose" in obs["extra"] and "panel_pose" in obs["extra"]
-    tcp = env.unwrapped.agent.tcp.pose
-    info = act(env, torch.cat([tcp.p, tcp.q], -1), torch.ones(1))
+    _, info = step_pose(env, env.unwrapped.agent.tcp.pose.raw_pose, torch.ones(1))
     assert int(info["execution_status"][0]) == 0
 
 
@@ -72,14 +63,6 @@ def test_scripted_demo_succeeds(env, seed):
     ok, info = run_demo(env, seed)
     assert ok, f"seed {seed}: status {info['execution_status'].tolist()}"
     assert env.unwrapped.agent.is_grasping(env.unwrapped.charger).all()  # pulled by friction, not attached
-
-
-def test_do_nothing_does_not_succeed(env):
-    env.reset(seed=0)
-    tcp = env.unwrapped.agent.tcp.pose
-    for _ in range(2):
-        info = act(env, torch.cat([tcp.p, tcp.q], -1), torch.ones(1))
-    assert not bool(info["success"][0]) and not bool(info["fail"][0])
 
 
 @pytest.mark.slow

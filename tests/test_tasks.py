@@ -7,7 +7,7 @@ import torch
 
 import ota_skill.tasks as tasks
 
-from .conftest import run_demo
+from .conftest import hold_still, run_demo
 
 ALL = sorted(tasks.TASK_IDS)
 
@@ -40,12 +40,9 @@ def test_scripted_demo_succeeds(env, seed):
 
 def test_doing_nothing_does_not_succeed(env):
     env.reset(seed=0)
-    tcp = env.unwrapped.agent.tcp.pose.raw_pose
-    for _ in range(2):
-        env.step({"view": env.unwrapped.viewpoint})
-        _, _, _, _, info = env.step({"pose": torch.cat([tcp, torch.ones(1, 1)], -1)})
+    info = hold_still(env)
     assert info["success"].shape == (1,) and info["success"].dtype == torch.bool
-    assert not bool(info["success"][0])
+    assert not bool(info["success"][0]) and not bool(info["fail"][0])
 
 
 @pytest.mark.parametrize("task", ALL)
