@@ -36,14 +36,15 @@ def test_keyframe_pairs():
 
 
 @pytest.mark.parametrize("config, count", [
-    # every frame: waypoint 0 starts at 0..5 with 5, 4, 3, 2, 1, 1 post-NBV views; waypoint 1: 2 x 1;
-    # waypoint 2 starts at 8..11 with 3, 2, 1, 1
-    (AugmentConfig(every_n=1), 16 + 2 + 7),
-    # every 2nd frame (pre always): waypoint 0 starts 0, 2, 4 -> 3 + 2 + 1; waypoint 1 starts 6 -> 1;
+    # every frame: waypoint 0 starts at 0..5 with 5, 4, 3, 2, 1, 1 post-NBV views (16 chains of 3
+    # transitions: waypoints 0, 1, 2); waypoint 1: 2 chains of 2; waypoint 2 starts at 8..11 with 3, 2, 1, 1
+    # views (7 chains of 1)
+    (AugmentConfig(every_n=1), 16 * 3 + 2 * 2 + 7),
+    # every 2nd frame (pre always): waypoint 0 starts 0, 2, 4 -> 3 + 2 + 1 chains; waypoint 1 starts 6 -> 1;
     # waypoint 2 starts 8, 10 -> 2 + 1
-    (AugmentConfig(every_n=2), 6 + 1 + 3),
-    (AugmentConfig(enabled=False), 3),    # raw keyframe transitions T only
-    (AugmentConfig(sweeps=False), 3),     # fixed cameras: a sweep frame is the same scene as pre
+    (AugmentConfig(every_n=2), 6 * 3 + 1 * 2 + 3),
+    (AugmentConfig(enabled=False), 3),      # raw keyframe transitions T only: one chain from frame 0
+    (AugmentConfig(sweeps=False), 3 + 2 + 1),  # fixed cameras: chains from the frames before each sweep
 ])
 def test_transition_count(config, count):
     assert len(plan(config)) == count
@@ -53,7 +54,6 @@ def test_labels():
     config = AugmentConfig(every_n=1)
     transitions = plan(config)
     reach = config.roi_jitter * config.crop_half_extent
-    raw_roi = {}
     for t in transitions:
         assert t.start <= t.view_frame < t.next_frame
         np.testing.assert_array_equal(t.view_label, CAMERAS[t.view_frame])
@@ -62,10 +62,16 @@ def test_labels():
         assert t.terminal == (t.waypoint == 2) and t.reward == (TERMINAL_REWARD if t.waypoint == 2 else 0.0)
         assert t.next_frame == (6, 8, 12)[t.waypoint]
         assert t.next_view_frame == (7, 11, 12)[t.waypoint]
-        if (t.start, t.view_frame) in ((0, 5), (6, 7), (8, 11)):
-            raw_roi[t.waypoint] = t.roi_label
-    for t in transitions:
-        np.testing.assert_array_equal(t.next_roi, raw_roi[min(t.waypoint + 1, 2)])
+    # chains: each non-terminal transition is followed by the next waypoint's raw transition, whose ROI
+    # label is this one's next crop centre; every chain ends in the terminal one
+    for t, after in zip(transitions, transitions[1:] + [None]):
+        if t.terminal:
+            np.testing.assert_array_equal(t.next_roi, t.roi_label)
+        else:
+            assert (after.waypoint, after.start, after.view_frame) == ((1, 6, 7), (2, 8, 11))[t.waypoint]
+            np.testing.assert_array_equal(t.next_roi, after.roi_label)
+    assert transitions[-1].terminal
+    assert sum(t.terminal for t in transitions) == 16 + 2 + 7  # one per chain
     # jitter is independent per transition and reproducible from the generator's seed
     assert len({tuple(t.roi_label) for t in transitions}) == len(transitions)
     assert all(np.array_equal(a.roi_label, b.roi_label) for a, b in zip(transitions, plan(config)))

@@ -13,19 +13,24 @@ pre_j = 0 (the initial frame) for j = 0 and k_p[j-1] after.
   k_v[j]. The NBV viewpoint label is the camera of v (the view the move actually reached); the NBP
   action is still waypoint j's pose. (The released code takes its start states outside the camera
   sweeps and only the post-NBV view from them; here the sweep frames also serve as starts.)
+* **Chains.** As the released `fill_replay` (and C2FARM's), every start continues through all later
+  waypoints: (s, v) of waypoint j is followed by the raw transitions of waypoints j+1 .. last, each
+  with its own jitter, the last one terminal. So a later waypoint's transition is stored once per
+  earlier start, and every chain ends in the rewarded one.
 
 Per transition: ROI label = waypoint j's gripper position + uniform jitter of +-`roi_jitter` *
 `crop_half_extent` per axis (released: 0.65 * 0.15 m; C2FARM 0.75), drawn from the caller's seeded
 generator; NBP label = waypoint j's pose action; task reward `TERMINAL_REWARD` and terminal at the
-last waypoint, else 0. `next_roi` is the ROI label of the next raw transition (the NBP's next crop).
-The auxiliary rewards of a demo transition (`rewards`) take the true gripper target as the ROI:
+last waypoint, else 0. `next_roi` is the ROI label of the next transition of the chain (the NBP's
+next crop). The auxiliary rewards of a demo transition (`rewards`) take the true gripper target as the ROI:
 r_e = E(start view) - E(post-NBV view), r_i = +0.02 when that ROI is non-empty in the post-NBV view.
 
 The recorder sweeps in 10 deg steps, so every sweep frame here is what the authors' every-10th
 frame of a 1 deg sweep gives (their `demo_augmentation_every_n = 10`): `every_n = 1` matches it.
 The recorder stores no frames while the arm moves, so C2FARM's intermediate-arm start states do
 not exist; for fixed cameras (`sweeps=False`) a sweep frame shows the same scene as pre_j, so the
-plan keeps only the raw transitions. `plan_transitions` only plans indices and labels (pure);
+starts are the frames pre_j only (their chains hold the raw transitions). With augmentation off,
+one chain from the first frame: the raw transitions T. `plan_transitions` only plans indices and labels (pure);
 `demo_rows` turns a plan into the replay rows of a `Stack`, re-rendering the stored states for
 fixed-camera methods.
 """
@@ -105,7 +110,7 @@ class DemoTransition:
     pose_label: np.ndarray
     """NBP label (8,): waypoint j's pose action [xyz, wxyz, gripper_open]."""
     next_roi: np.ndarray
-    """ROI label (3,) m of the next raw transition (this one's when terminal): centre of the NBP's next crop."""
+    """ROI label (3,) m of the chain's next transition (this one's when terminal): centre of the NBP's next crop."""
     reward: float
     """Task reward: `TERMINAL_REWARD` at the last waypoint, else 0."""
     terminal: bool
@@ -129,19 +134,22 @@ def keyframe_pairs(stages: np.ndarray, keyframes: np.ndarray, waypoints: np.ndar
     return pairs
 
 
-def plan_frames(pairs: list[KeyframePair], config: AugmentConfig) -> list[tuple[int, int, int]]:
-    """(waypoint, start frame, post-NBV frame) of every transition, in order (see the module docstring)."""
-    plan = []
-    for p in pairs:
-        if not config.enabled or not config.sweeps:
-            plan.append((p.waypoint, p.pre, p.view))
+def plan_frames(pairs: list[KeyframePair], config: AugmentConfig) -> list[list[tuple[int, int, int]]]:
+    """The chains of (waypoint, start frame, post-NBV frame) transitions, in order (see the module docstring)."""
+    raw = [(p.waypoint, p.pre, p.view) for p in pairs]
+    if not config.enabled:
+        return [raw] if raw else []
+    chains = []
+    for j, p in enumerate(pairs):
+        if not config.sweeps:
+            chains.append(raw[j:])
             continue
         candidates = (p.pre, *p.sweep, p.view)
         starts = [s for s in candidates if s == p.pre or s % config.every_n == 0]
         for s in starts:
             views = [v for v in p.sweep if v > s and v % config.every_n == 0]
-            plan.extend((p.waypoint, s, v) for v in (*views, p.view))
-    return plan
+            chains.extend([(p.waypoint, s, v), *raw[j + 1:]] for v in (*views, p.view))
+    return chains
 
 
 def jittered_roi(position: np.ndarray, config: AugmentConfig, rng: np.random.Generator) -> np.ndarray:
@@ -159,18 +167,17 @@ def plan_transitions(stages: np.ndarray, keyframes: np.ndarray, waypoints: np.nd
     if len(pose_actions) != len(pairs):
         raise ValueError(f"{len(pairs)} waypoints in the frames but {len(pose_actions)} pose actions")
     last = len(pairs) - 1
-    raw_roi = [jittered_roi(pose_actions[j, :3], config, rng) for j in range(len(pairs))]
     out = []
-    for j, start, view in plan_frames(pairs, config):
-        terminal = j == last
-        out.append(DemoTransition(
-            waypoint=j, start=start, view_frame=view, next_frame=pairs[j].pose,
-            next_view_frame=pairs[j].pose if terminal else pairs[j + 1].view,
-            view_label=np.asarray(cameras[view], dtype=np.float32),
-            roi_label=raw_roi[j] if (start, view) == (pairs[j].pre, pairs[j].view)
-            else jittered_roi(pose_actions[j, :3], config, rng),
-            pose_label=pose_actions[j], next_roi=raw_roi[j] if terminal else raw_roi[j + 1],
-            reward=TERMINAL_REWARD if terminal else 0.0, terminal=terminal))
+    for chain in plan_frames(pairs, config):
+        rois = [jittered_roi(pose_actions[j, :3], config, rng) for j, _, _ in chain]
+        for k, (j, start, view) in enumerate(chain):
+            terminal = j == last
+            out.append(DemoTransition(
+                waypoint=j, start=start, view_frame=view, next_frame=pairs[j].pose,
+                next_view_frame=pairs[j].pose if terminal else pairs[j + 1].view,
+                view_label=np.asarray(cameras[view], dtype=np.float32), roi_label=rois[k],
+                pose_label=pose_actions[j], next_roi=rois[k] if terminal else rois[k + 1],
+                reward=TERMINAL_REWARD if terminal else 0.0, terminal=terminal))
     return out
 
 
