@@ -475,7 +475,7 @@ def _budget(df: pd.DataFrame) -> str:
     def values(col: str) -> str:
         return "/".join(str(v) for v in sorted(df[col].unique()))
     text = (f"profile `{values('profile')}` · updates {values('updates')} · demos {values('demos')} · "
-            f"seeds {values('seed')} · episodes {values('episodes')} per seed · device {values('device')}")
+            f"training seeds {values('seed')} · episodes {values('episodes')} per seed · device {values('device')}")
     if df.submission.any():
         text += f" · {SUBMISSION_MARK} community submission"
     return text

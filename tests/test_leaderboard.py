@@ -234,7 +234,7 @@ def table_rows(md: str, title: str) -> list[list[str]]:
 def test_render_tables(board):
     md = lb.render(board, board.parent).read_text()
     assert "## Profile `quick`" in md
-    assert "profile `quick` · updates 100 · demos 30 · seeds 0/1 · episodes 5 per seed · device cpu · †" in md
+    assert "profile `quick` · updates 100 · demos 30 · training seeds 0/1 · episodes 5 per seed · device cpu · †" in md
     t1 = table_rows(md, "Table I")
     assert t1[0] == ["Method", "Source", "Open Drawer", "Press Switch", "On Average"]
     by_label = {(r[0] or prev[0], r[1]): r for prev, r in zip([t1[0]] + t1, t1)}
