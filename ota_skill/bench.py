@@ -226,7 +226,8 @@ def run_all(runs: list[Run], args):
         return
     import ray
     ray.init(address=args.ray_address, ignore_reinit_error=True, log_to_driver=False)
-    gpus = 1 if args.profile == "paper" and torch.cuda.is_available() else 0
+    # a paper run takes one GPU wherever the cluster has them (the driver itself may have none)
+    gpus = 1 if args.profile == "paper" and ray.cluster_resources().get("GPU", 0) > 0 else 0
     remote = ray.remote(num_cpus=1, num_gpus=gpus)(execute)
     pending = [remote.remote(run, str(Path(args.runs).resolve()), args.wandb) for run in runs]
     while pending:
