@@ -1,0 +1,56 @@
+"""Held-out keyframe accuracy of a method's layers against updates, at the quick profile's scale.
+
+Run: python3 benchmarks/learning_curve.py [--task press_switch] [--method ours] [--updates 1000] [--every 250]
+Trains with the `quick` settings (width 8, batch 8, its replay and demo sampling) but `--updates`
+updates, and after every `--every` updates scores the greedy layers on the keyframe actions of
+held-out demo seeds (`train.keyframe_accuracy`, seeds 30-39 by default: the demos are 0-29).
+Prints one JSON line per checkpoint and writes them to <run-dir>.curve.json. This is the
+measurement behind the README's "how many updates before the NBP layer leaves chance"; it takes
+about a second per update on 2 CPU cores (both layers plus the online episodes).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import time
+from dataclasses import replace
+from pathlib import Path
+
+from ota_skill import train
+from ota_skill.files import atomic_write_text
+
+
+def main() -> None:
+    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    p.add_argument("--task", default="press_switch")
+    p.add_argument("--method", default="ours")
+    p.add_argument("--updates", type=int, default=1000)
+    p.add_argument("--every", type=int, default=250, help="updates between accuracy checks")
+    p.add_argument("--heldout", default="30-39", metavar="A-B", help="demo seeds to score")
+    p.add_argument("--run-dir", default="runs/learning_curve")
+    p.add_argument("--demo-dir", default=str(train.DEFAULT_ROOT))
+    args = p.parse_args()
+    if args.updates < 1 or args.every < 1:
+        p.error("--updates and --every must be positive")
+    lo, hi = (int(x) for x in args.heldout.split("-"))
+    quick = train.PROFILES["quick"]
+    name = f"quick-{args.updates}"
+    train.PROFILES[name] = replace(quick, name=name, overrides={**quick.overrides, "updates": args.updates},
+                                   checkpoint_every=args.every)
+    run_dir = Path(args.run_dir) / f"{args.task}__{args.method}__{name}"
+    curve, began = [], time.time()
+
+    def score(event: str, counters: dict) -> None:
+        if event != "checkpoint":
+            return
+        acc = train.keyframe_accuracy(train.load_policy(run_dir), args.task, list(range(lo, hi + 1)), args.demo_dir)
+        curve.append({"updates": counters["updates"], "wall_s": round(time.time() - began, 1), **acc})
+        print(json.dumps(curve[-1]), flush=True)
+
+    train.train(args.task, args.method, 0, name, run_dir, demo_root=args.demo_dir, progress=False, callback=score)
+    atomic_write_text(run_dir.with_suffix(".curve.json"), json.dumps(curve, indent=1))
+
+
+if __name__ == "__main__":
+    main()
