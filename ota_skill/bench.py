@@ -29,7 +29,6 @@ import torch
 from tqdm import tqdm
 
 from ota_skill import __version__, leaderboard, tasks
-from ota_skill.demos.storage import task_version
 from ota_skill.evaluate import evaluate
 from ota_skill.metrics import summarise
 from ota_skill.names import KNOWN_METHODS, METHODS, TASKS
@@ -57,11 +56,11 @@ class Run:
     episodes: int
 
     def run_id(self) -> str:
-        """Hash of everything that determines this run's result."""
-        from ota_skill.train import resolve
-        blob = json.dumps([self.method, resolve(self.method, self.profile).to_dict(), self.task, self.seed,
-                           self.profile, self.episodes, __version__, task_version(tasks.env_class(self.task))],
-                          sort_keys=True, default=str)
+        """Hash of everything that determines this run's result: the training run's config, episodes, version."""
+        from ota_skill.train import run_config
+        c = run_config(self.task, self.method, self.seed, self.profile)
+        blob = json.dumps([self.method, c["config"], self.task, self.seed, self.profile, self.episodes, __version__,
+                           c["demo_version"]], sort_keys=True, default=str)
         return hashlib.sha256(blob.encode()).hexdigest()[:12]
 
     def run_dir(self, root: Path) -> Path:
@@ -143,9 +142,8 @@ def plan(args) -> list[Run]:
         raise ValueError(f"unknown method(s) {bad_m}: use {', '.join(KNOWN_METHODS)}")
     for t in task_names:
         tasks.env_id(t)
-    episodes = args.episodes or DEFAULT_EPISODES[args.profile]
-    seeds = args.seeds or DEFAULT_SEEDS[args.profile]
-    return [Run(m, t, s, args.profile, episodes) for m in methods for t in task_names for s in range(seeds)]
+    return [Run(m, t, s, args.profile, args.episodes) for m in methods for t in task_names
+            for s in range(args.seeds)]
 
 
 def finished_ids(results: Path) -> set[str]:
@@ -181,16 +179,16 @@ def main(argv=None) -> int:
         p.error("--episodes must be >= 1")
     if args.seeds is not None and args.seeds < 1:
         p.error("--seeds must be >= 1")
+    args.episodes = args.episodes or DEFAULT_EPISODES[args.profile]
+    args.seeds = args.seeds or DEFAULT_SEEDS[args.profile]
     if args.wandb:
         import os
         os.environ.setdefault("WANDB_MODE", "offline")
     results = Path(args.results)
     if args.submission:
         from ota_skill.submissions import SubmissionError
-        episodes = args.episodes or DEFAULT_EPISODES[args.profile]
         try:
-            rows, views = evaluate_submission(args.submission, args.profile, episodes,
-                                              args.seeds or DEFAULT_SEEDS[args.profile],
+            rows, views = evaluate_submission(args.submission, args.profile, args.episodes, args.seeds,
                                               args.tasks.split(",") if args.tasks else None)
         except SubmissionError as e:
             print(f"bench: {e}", file=sys.stderr)

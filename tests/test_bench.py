@@ -1,7 +1,11 @@
 """The benchmark end to end on the smoke profile (issue 5's CI check), its plan and its reuse of finished runs."""
 
+import json
+import shutil
+
 import pytest
 
+from ota_skill.bench import Run, trained
 from ota_skill.bench import main as bench_main
 from ota_skill.leaderboard import read_results, read_viewpoints
 
@@ -62,10 +66,6 @@ def test_ray_executor_on_a_local_instance_writes_to_the_same_csv(smoke_bench, tm
 
 
 def test_a_run_trained_under_another_task_version_is_set_aside_not_reused(smoke_bench, tmp_path):
-    import json
-    import shutil
-
-    from ota_skill.bench import Run, trained
     root, _ = smoke_bench
     run = Run("c2f_front", "press_switch", 0, "smoke", 1)
     fresh = tmp_path / "fresh"
