@@ -1,7 +1,8 @@
 """Updates per second of one Q-attention layer (NBP: 16^3 Q-map + 218 head values) against its bare network cost.
 
-Run: python3 benchmarks/bench_agents.py [--widths 64 16] [--batches 128 16] [--iters 3] [--device cpu]
-For each (width, batch), on random replay contents (float16 voxels, as stored):
+Run: python3 benchmarks/bench_agents.py [--widths 64 8] [--latents 32 8] [--batches 128 8] [--iters 3] [--device cpu]
+For each (width, batch), with the inception bottleneck of the same position in --latents (paper: width 64,
+latent 32; quick: 8, 8), on random replay contents (float16 voxels, as stored):
   fwd+bwd    one forward + backward of the online net on float32 tensors already on the device;
   net work   the network work of one update on such tensors: the online forward with grad, the online and
              target forwards on the next observation, backward, gradient clipping, Adam step, soft update;
@@ -60,9 +61,9 @@ def best_seconds(fns: dict[str, Callable[[], object]], iters: int, device: torch
     return {k: min(v) for k, v in times.items()}
 
 
-def bench(width: int, batch: int, iters: int, device: torch.device) -> dict[str, float]:
+def bench(width: int, latent: int, batch: int, iters: int, device: torch.device) -> dict[str, float]:
     """Times (s) of fwd+bwd, net work and update for one layer configuration."""
-    agent = NBPAgent(NBPConfig(layer=QAttentionConfig(width=width)))
+    agent = NBPAgent(NBPConfig(layer=QAttentionConfig(width=width, latent=latent)))
     agent.build(training=True, device=device)
     layer = agent.layer
     buffer = filled_buffer(layer, 2 * batch, np.random.default_rng(0))
@@ -103,24 +104,28 @@ def bench(width: int, batch: int, iters: int, device: torch.device) -> dict[str,
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--widths", type=int, nargs="+", default=[64, 16], help="U-Net widths (kernels)")
-    parser.add_argument("--batches", type=int, nargs="+", default=[128, 16], help="batch sizes")
+    parser.add_argument("--widths", type=int, nargs="+", default=[64, 8], help="U-Net widths (kernels)")
+    parser.add_argument("--latents", type=int, nargs="+", default=[32, 8],
+                        help="inception bottleneck of each width, in the same order")
+    parser.add_argument("--batches", type=int, nargs="+", default=[128, 8], help="batch sizes")
     parser.add_argument("--iters", type=int, default=3, help="timed rounds after a warm-up; fastest kept")
     parser.add_argument("--device", default="cuda" if torch.cuda.is_available() else "cpu", help="torch device")
     args = parser.parse_args()
+    if len(args.latents) != len(args.widths):
+        parser.error(f"--latents needs one value per width ({len(args.widths)}), got {len(args.latents)}")
     device = torch.device(args.device)
     torch.manual_seed(0)
     name = torch.cuda.get_device_name(device) if device.type == "cuda" else f"cpu x{torch.get_num_threads()} threads"
     print(f"device: {name}, torch {torch.__version__}, fastest of {args.iters} interleaved rounds")
-    print(f"{'width':>5} {'batch':>5} {'fwd+bwd s':>10} {'net work s':>10} {'update s':>9} {'updates/s':>9} "
+    print(f"{'width':>5} {'latent':>6} {'batch':>5} {'fwd+bwd s':>10} {'net work s':>10} {'update s':>9} {'updates/s':>9} "
           f"{'sample+prep s':>13} {'upd/fwdbwd':>10} {'upd/net':>8} {'(net+prep)/net':>14}  budget")
     worst = 0.0
-    for width in args.widths:
+    for width, latent in zip(args.widths, args.latents):
         for batch in args.batches:
-            t = bench(width, batch, args.iters, device)
+            t = bench(width, latent, batch, args.iters, device)
             ratio, prep_ratio = t["update"] / t["net"], (t["net"] + t["prep"]) / t["net"]
             worst = max(worst, ratio)
-            print(f"{width:>5} {batch:>5} {t['fwd_bwd']:>10.4f} {t['net']:>10.4f} {t['update']:>9.4f} "
+            print(f"{width:>5} {latent:>6} {batch:>5} {t['fwd_bwd']:>10.4f} {t['net']:>10.4f} {t['update']:>9.4f} "
                   f"{1 / t['update']:>9.2f} {t['prep']:>13.4f} {t['update'] / t['fwd_bwd']:>10.2f} {ratio:>8.2f} "
                   f"{prep_ratio:>14.3f}  {'ok' if max(ratio, prep_ratio) < OVERHEAD_BUDGET else 'OVER'}", flush=True)
     print(f"worst update / net work: {worst:.2f} (budget {OVERHEAD_BUDGET})")

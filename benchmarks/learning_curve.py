@@ -31,13 +31,17 @@ def main() -> None:
     p.add_argument("--heldout", default="30-39", metavar="A-B", help="demo seeds to score")
     p.add_argument("--run-dir", default="runs/learning_curve")
     p.add_argument("--demo-dir", default=str(train.DEFAULT_ROOT))
+    p.add_argument("--set", nargs="*", default=[], metavar="FIELD=VALUE",
+                   help="further method-config overrides (JSON values), e.g. nbp_lr=0.002")
     args = p.parse_args()
     if args.updates < 1 or args.every < 1:
         p.error("--updates and --every must be positive")
     lo, hi = (int(x) for x in args.heldout.split("-"))
+    sets = dict(kv.split("=", 1) for kv in args.set)
     quick = train.PROFILES["quick"]
-    name = f"quick-{args.updates}"
-    train.PROFILES[name] = replace(quick, name=name, overrides={**quick.overrides, "updates": args.updates},
+    name = "-".join([f"quick-{args.updates}", *(f"{k}{v}" for k, v in sets.items())])
+    train.PROFILES[name] = replace(quick, name=name, overrides={**quick.overrides, "updates": args.updates,
+                                                                **{k: json.loads(v) for k, v in sets.items()}},
                                    checkpoint_every=args.every)
     run_dir = Path(args.run_dir) / f"{args.task}__{args.method}__{name}"
     curve, began = [], time.time()
@@ -50,7 +54,7 @@ def main() -> None:
         print(json.dumps(curve[-1]), flush=True)
 
     train.train(args.task, args.method, 0, name, run_dir, demo_root=args.demo_dir, progress=False, callback=score)
-    atomic_write_text(run_dir.with_suffix(".curve.json"), json.dumps(curve, indent=1))
+    atomic_write_text(run_dir.parent / f"{run_dir.name}.curve.json", json.dumps(curve, indent=1))
 
 
 if __name__ == "__main__":

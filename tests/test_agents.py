@@ -20,12 +20,13 @@ from ota_skill.agents.discretise import (
 )
 from ota_skill.agents.nbp import NBPAgent, NBPConfig
 from ota_skill.agents.nbv import NBVAgent, NBVConfig
+from ota_skill.agents.network import QAttentionNet
 from ota_skill.agents.qattention import TASK_REWARD, QAttentionConfig, QAttentionLayer, aligned_inputs
 from ota_skill.agents.replay import PrioritizedReplayBuffer, ReplayElement
 from ota_skill.sim.viewpoints import PAPER_GRID
 
 SCENE_BOUNDS = (-0.5, -0.5, -0.15, 0.5, 0.5, 0.85)
-SMALL = QAttentionConfig(width=16)
+SMALL = QAttentionConfig(width=16, latent=8)
 
 
 def make_nbv(align: bool = True) -> NBVAgent:
@@ -72,6 +73,18 @@ def test_heads_shapes_at_width_16():
         assert rows.replay_elements[f"{agent.layer_config.name}_head_bins"].shape == (3, heads)
     PAPER_GRID.validate(nbv.act(obs).action)
 
+
+
+def test_network_is_released_shape_and_initialisation():
+    # As C2FARM's Qattention3DNet: zero biases, 32-channel inception bottleneck, replicate padding, so
+    # a uniform grid gives a uniform Q-map (zero padding would make the border voxels differ).
+    torch.manual_seed(0)
+    net = QAttentionNet(head_dim=218, width=16).requires_grad_(False)
+    assert all(not b.any() for n, b in net.named_parameters() if n.endswith("bias"))
+    assert net.down0.b5[1][0].in_channels == 32 and net.down0.b5[2][0].out_channels == 4
+    q_map, head = net(torch.full((2, 10, 16, 16, 16), 0.3), torch.full((2, 12), 0.1))
+    assert q_map.shape == (2, 16, 16, 16) and head.shape == (2, 218)
+    assert float(q_map.abs().max()) > 0 and torch.allclose(q_map, q_map[:, :1, :1, :1].expand_as(q_map), atol=1e-6)
 
 @pytest.mark.parametrize("align", [True, False])
 def test_nbv_roi_and_viewpoint_round_trip(align: bool):
@@ -248,7 +261,7 @@ def test_save_load_round_trip_via_safetensors(tmp_path):
     assert mine.keys() == theirs.keys() and all(torch.equal(mine[k], theirs[k]) for k in mine)
     obs = observation(2, gen)
     assert torch.equal(nbv.act(obs).action, other.act(obs).action)
-    narrow = NBVAgent(NBVConfig(scene_bounds=SCENE_BOUNDS, layer=QAttentionConfig(width=8)))
+    narrow = NBVAgent(NBVConfig(scene_bounds=SCENE_BOUNDS, layer=QAttentionConfig(width=8, latent=8)))
     narrow.build(training=False)
     with pytest.raises(ValueError, match="width"):
         narrow.load(path)
@@ -274,7 +287,7 @@ def test_q_attention_layer_learns_to_localise_a_target_from_the_voxels():
     torch.manual_seed(0)
     gen = torch.Generator().manual_seed(0)
     cfg = QAttentionConfig(name="nbp", head_bins=(72, 72, 72, 2), head_names=("rot_x", "rot_y", "rot_z", "gripper"),
-                           width=8)
+                           width=8, latent=8)
     layer = QAttentionLayer(cfg, "cpu", training=True)
     held_out = _blob_batch(64, gen)
     with torch.no_grad():

@@ -83,6 +83,8 @@ class MethodConfig:
     """Factor on the stored task reward (success stored as 100) [-] (released 0.01)."""
     width: int
     """U-Net conv kernels [channels] (paper 64)."""
+    latent: int
+    """1x1 bottleneck of the inception blocks' 3x3 branches [channels] (released 32)."""
     dense_feats: int
     """Hidden units of the dense head [units] (released 128)."""
     updates: int

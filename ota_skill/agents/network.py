@@ -1,11 +1,14 @@
 """The Q-attention 3D U-Net shared by the NBV and NBP layers (paper Sec. IV-A; C2FARM's Qattention3DNet).
 
 A voxel grid (N, C, S, S, S) and a proprioceptive vector (N, P) go in; a dense Q-map over every voxel
-(N, S, S, S) and a dense head vector (N, head_dim) come out. As the released code: an Inception-style
-input block, the proprio vector encoded to `width` features and tiled over the grid, three encoder
-levels (S, S/2, S/4) joined back by upsampling with skip connections, leaky ReLU (slope 0.02), no
-normalisation; the head reads spatial soft-argmax and global max features of every level through a
-3-layer MLP. The released code uses width 64; a CPU-sized width (16) keeps tests and quick runs fast.
+(N, S, S, S) and a dense head vector (N, head_dim) come out. As the released code (`stepjam/ARM:
+arm/c2farm/networks.py`, `arm/network_utils.py`): Inception blocks whose 3x3 and 5x5 branches read a
+`latent`-channel 1x1 bottleneck (released 32), the proprio vector encoded to `width` features and tiled
+over the grid, three encoder levels (S, S/2, S/4) joined back by up blocks (inception, trilinear x2,
+inception) with skip connections, replicate padding, leaky ReLU (slope 0.02) with Kaiming-uniform
+weights and zero biases (Xavier on the linear outputs), no normalisation; the head reads spatial
+soft-argmax (temperature 0.01) and global max features of every level through a 3-layer MLP. The
+released code uses width 64; CPU-sized widths keep tests and quick runs fast.
 """
 
 from __future__ import annotations
@@ -15,37 +18,65 @@ from torch import nn
 
 LRELU_SLOPE = 0.02
 """Negative slope of every leaky ReLU (C2FARM)."""
+SOFTMAX_TEMPERATURE = 0.01
+"""Temperature of the spatial soft-argmax features (C2FARM's SpatialSoftmax3D)."""
+
+
+def _init(layer: nn.Conv3d | nn.Linear, act: bool) -> None:
+    """The released initialisation: Kaiming-uniform for leaky-ReLU layers, Xavier-uniform otherwise; zero bias."""
+    if act:
+        nn.init.kaiming_uniform_(layer.weight, a=LRELU_SLOPE, nonlinearity="leaky_relu")
+    else:
+        nn.init.xavier_uniform_(layer.weight, gain=nn.init.calculate_gain("linear"))
+    nn.init.zeros_(layer.bias)
 
 
 def _conv(c_in: int, c_out: int, k: int, act: bool = True) -> nn.Sequential:
-    """A same-padded 3D convolution, optionally followed by leaky ReLU."""
-    layers: list[nn.Module] = [nn.Conv3d(c_in, c_out, k, padding=k // 2)]
-    if act:
-        layers.append(nn.LeakyReLU(LRELU_SLOPE))
-    return nn.Sequential(*layers)
+    """A same-size 3D convolution (replicate padding), optionally followed by leaky ReLU."""
+    conv = nn.Conv3d(c_in, c_out, k, padding=k // 2, padding_mode="replicate" if k > 1 else "zeros")
+    _init(conv, act)
+    return nn.Sequential(conv, nn.LeakyReLU(LRELU_SLOPE)) if act else nn.Sequential(conv)
+
+
+def _dense(f_in: int, f_out: int, act: bool = True) -> nn.Sequential:
+    """A linear layer, optionally followed by leaky ReLU."""
+    linear = nn.Linear(f_in, f_out)
+    _init(linear, act)
+    return nn.Sequential(linear, nn.LeakyReLU(LRELU_SLOPE)) if act else nn.Sequential(linear)
 
 
 class Inception3D(nn.Module):
-    """Parallel 1x1, 3x3 and two-3x3 (5x5 field) branches, concatenated to `c_out` channels."""
+    """Parallel 1x1, 3x3 and two-3x3 (5x5 field) branches, concatenated to `c_out` channels.
 
-    def __init__(self, c_in: int, c_out: int):
+    The 3x3 branches start from a `latent`-channel 1x1 bottleneck (released 32, whatever `c_out`).
+    """
+
+    def __init__(self, c_in: int, c_out: int, latent: int = 32):
         super().__init__()
         if c_out % 4:
             raise ValueError(f"Inception3D needs c_out divisible by 4, got {c_out}")
         q = c_out // 4
         self.b1 = _conv(c_in, 2 * q, 1)
-        self.b3 = nn.Sequential(_conv(c_in, q, 1), _conv(q, q, 3))
-        self.b5 = nn.Sequential(_conv(c_in, q, 1), _conv(q, q, 3), _conv(q, q, 3))
+        self.b3 = nn.Sequential(_conv(c_in, latent, 1), _conv(latent, q, 3))
+        self.b5 = nn.Sequential(_conv(c_in, latent, 1), _conv(latent, latent, 3), _conv(latent, q, 3))
 
     def forward(self, x: torch.Tensor) -> torch.Tensor:
         """(N, c_in, D, H, W) -> (N, c_out, D, H, W)."""
         return torch.cat([self.b1(x), self.b3(x), self.b5(x)], dim=1)
 
 
+def up_block(c_in: int, c_out: int, latent: int) -> nn.Sequential:
+    """Inception, trilinear x2 upsampling, inception (C2FARM's Conv3DInceptionBlockUpsampleBlock)."""
+    return nn.Sequential(Inception3D(c_in, c_out, latent),
+                         nn.Upsample(scale_factor=2, mode="trilinear", align_corners=False),
+                         Inception3D(c_out, c_out, latent))
+
+
 def spatial_softargmax(x: torch.Tensor) -> torch.Tensor:
-    """Expected voxel coordinate in [-1, 1] per channel under a softmax over space: (N, C, D, H, W) -> (N, 3C)."""
+    """Expected voxel coordinate in [-1, 1] per channel under a softmax over space (temperature
+    `SOFTMAX_TEMPERATURE`): (N, C, D, H, W) -> (N, 3C)."""
     n, c, d, h, w = x.shape
-    prob = torch.softmax(x.reshape(n, c, -1), dim=-1).reshape(n, c, d, h, w)
+    prob = torch.softmax(x.reshape(n, c, -1) / SOFTMAX_TEMPERATURE, dim=-1).reshape(n, c, d, h, w)
     coords = [torch.linspace(-1.0, 1.0, s, device=x.device, dtype=x.dtype) for s in (d, h, w)]
     return torch.cat([(prob.sum(dims) * r).sum(-1) for dims, r in zip(((3, 4), (2, 4), (2, 3)), coords)], dim=1)
 
@@ -59,28 +90,26 @@ class QAttentionNet(nn.Module):
     """3D U-Net Q-function: voxels (N, C, S, S, S) + proprio (N, P) -> Q-map (N, S, S, S), head (N, head_dim)."""
 
     def __init__(self, in_channels: int = 10, proprio_dim: int = 12, head_dim: int = 0, width: int = 64,
-                 voxel_size: int = 16, dense_feats: int = 128):
+                 voxel_size: int = 16, dense_feats: int = 128, latent: int = 32):
         super().__init__()
         if voxel_size % 4:
             raise ValueError(f"voxel_size must be divisible by 4 (two downsamplings), got {voxel_size}")
         w = width
         self.head_dim = head_dim
-        self.inp = Inception3D(in_channels, w)
-        self.proprio = nn.Sequential(nn.Linear(proprio_dim, w), nn.LeakyReLU(LRELU_SLOPE))
-        self.down0 = Inception3D(2 * w, w)
-        self.down1 = Inception3D(w, 2 * w)
-        self.down2 = Inception3D(2 * w, 4 * w)
+        self.inp = Inception3D(in_channels, w, latent)
+        self.proprio = _dense(proprio_dim, w)
+        self.down0 = Inception3D(2 * w, w, latent)
+        self.down1 = Inception3D(w, 2 * w, latent)
+        self.down2 = Inception3D(2 * w, 4 * w, latent)
         self.pool = nn.MaxPool3d(3, stride=2, padding=1)
-        self.up = nn.Upsample(scale_factor=2, mode="trilinear", align_corners=False)
-        self.up2 = Inception3D(4 * w, w)
-        self.up1 = Inception3D(3 * w, w)
+        self.up2 = up_block(4 * w, w, latent)
+        self.up1 = up_block(3 * w, w, latent)
         self.final = _conv(2 * w, w, 3)
         self.q_out = _conv(w, 1, 3, act=False)
         if head_dim > 0:
             feats = 4 * (w + 2 * w + 4 * w + w)
-            self.head = nn.Sequential(nn.Linear(feats, dense_feats), nn.LeakyReLU(LRELU_SLOPE),
-                                      nn.Linear(dense_feats, dense_feats), nn.LeakyReLU(LRELU_SLOPE),
-                                      nn.Linear(dense_feats, head_dim))
+            self.head = nn.Sequential(_dense(feats, dense_feats), _dense(dense_feats, dense_feats),
+                                      _dense(dense_feats, head_dim, act=False))
         self.to(memory_format=torch.channels_last_3d)  # ~25% faster 3D convolutions on CPU (oneDNN)
 
     def forward(self, voxels: torch.Tensor, proprio: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
@@ -92,7 +121,7 @@ class QAttentionNet(nn.Module):
         d0 = self.down0(torch.cat([x, p], dim=1))
         d1 = self.down1(self.pool(d0))
         d2 = self.down2(self.pool(d1))
-        u1 = self.up(self.up1(torch.cat([d1, self.up(self.up2(d2))], dim=1)))
+        u1 = self.up1(torch.cat([d1, self.up2(d2)], dim=1))
         f = self.final(torch.cat([d0, u1], dim=1))
         q_map = self.q_out(f)[:, 0]
         if self.head_dim == 0:

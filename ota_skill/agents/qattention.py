@@ -38,7 +38,7 @@ PROPRIO_QUAT = slice(6, 10)
 """Where the gripper quaternion sits in the proprio vector (aligned with the point cloud)."""
 TASK_REWARD = ReplayElement("reward", (), np.float32)
 """The shared task reward (success stored as 100), declared once for both layers."""
-SHAPE_FIELDS = ("name", "head_bins", "width", "voxel_size", "dense_feats")
+SHAPE_FIELDS = ("name", "head_bins", "width", "latent", "voxel_size", "dense_feats")
 """Config fields a checkpoint must match to load."""
 
 
@@ -53,7 +53,9 @@ class QAttentionConfig:
     head_names: tuple[str, ...] = ()
     """One name per head, for log keys."""
     width: int = 64
-    """Conv kernels of the U-Net (released 64; 16 for CPU tests and quick runs)."""
+    """Conv kernels of the U-Net (released 64; CPU-sized for tests and quick runs)."""
+    latent: int = 32
+    """1x1 bottleneck of the inception blocks' 3x3 branches (released 32)."""
     voxel_size: int = VOXEL_SIZE
     """Voxels per grid axis."""
     dense_feats: int = 128
@@ -88,7 +90,7 @@ class QAttentionLayer:
     def __init__(self, config: QAttentionConfig, device: torch.device | str = "cpu", training: bool = True):
         self.config, self.device, self.training = config, torch.device(device), training
         self.online = QAttentionNet(VOXEL_CHANNELS, PROPRIO_DIM, sum(config.head_bins), config.width,
-                                    config.voxel_size, config.dense_feats).to(self.device)
+                                    config.voxel_size, config.dense_feats, config.latent).to(self.device)
         self.online.requires_grad_(training)
         self.last_priorities: torch.Tensor | None = None
         if training:

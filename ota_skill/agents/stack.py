@@ -102,9 +102,9 @@ class Stack(Agent):
         self.config = config
         self.cameras, self.active = config.cameras, config.active
         self.grid = GRIDS[config.viewpoint_grid]
-        base = QAttentionConfig(width=config.width, dense_feats=config.dense_feats, weight_decay=config.weight_decay,
-                                grad_clip=config.grad_clip, tau=config.tau, gamma=config.gamma,
-                                l1_lambda=config.l1_lambda, reward_scale=config.reward_scale,
+        base = QAttentionConfig(width=config.width, latent=config.latent, dense_feats=config.dense_feats,
+                                weight_decay=config.weight_decay, grad_clip=config.grad_clip, tau=config.tau,
+                                gamma=config.gamma, l1_lambda=config.l1_lambda, reward_scale=config.reward_scale,
                                 explore_std=config.explore_std)
         align = config.align and self.active
         if config.choose_view:
