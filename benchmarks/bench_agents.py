@@ -1,8 +1,8 @@
 """Updates per second of one Q-attention layer (NBP: 16^3 Q-map + 218 head values) against its bare network cost.
 
-Run: python3 benchmarks/bench_agents.py [--widths 64 8] [--latents 32 8] [--batches 128 8] [--iters 3] [--device cpu]
+Run: python3 benchmarks/bench_agents.py [--widths 64 8] [--latents 32 4] [--batches 128 8] [--iters 3] [--device cpu]
 For each (width, batch), with the inception bottleneck of the same position in --latents (paper: width 64,
-latent 32; quick: 8, 8), on random replay contents (float16 voxels, as stored):
+latent 32; quick: 8, 4), on random replay contents (float16 voxels, as stored):
   fwd+bwd    one forward + backward of the online net on float32 tensors already on the device;
   net work   the network work of one update on such tensors: the online forward with grad, the online and
              target forwards on the next observation, backward, gradient clipping, Adam step, soft update;
@@ -105,7 +105,7 @@ def bench(width: int, latent: int, batch: int, iters: int, device: torch.device)
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--widths", type=int, nargs="+", default=[64, 8], help="U-Net widths (kernels)")
-    parser.add_argument("--latents", type=int, nargs="+", default=[32, 8],
+    parser.add_argument("--latents", type=int, nargs="+", default=[32, 4],
                         help="inception bottleneck of each width, in the same order")
     parser.add_argument("--batches", type=int, nargs="+", default=[128, 8], help="batch sizes")
     parser.add_argument("--iters", type=int, default=3, help="timed rounds after a warm-up; fastest kept")
@@ -117,8 +117,8 @@ def main() -> None:
     torch.manual_seed(0)
     name = torch.cuda.get_device_name(device) if device.type == "cuda" else f"cpu x{torch.get_num_threads()} threads"
     print(f"device: {name}, torch {torch.__version__}, fastest of {args.iters} interleaved rounds")
-    print(f"{'width':>5} {'latent':>6} {'batch':>5} {'fwd+bwd s':>10} {'net work s':>10} {'update s':>9} {'updates/s':>9} "
-          f"{'sample+prep s':>13} {'upd/fwdbwd':>10} {'upd/net':>8} {'(net+prep)/net':>14}  budget")
+    print(f"{'width':>5} {'latent':>6} {'batch':>5} {'fwd+bwd s':>10} {'net work s':>10} {'update s':>9} "
+          f"{'updates/s':>9} {'sample+prep s':>13} {'upd/fwdbwd':>10} {'upd/net':>8} {'(net+prep)/net':>14}  budget")
     worst = 0.0
     for width, latent in zip(args.widths, args.latents):
         for batch in args.batches:

@@ -75,11 +75,11 @@ class Profile:
 
 PROFILES: dict[str, Profile] = {
     "paper": Profile("paper"),
-    "quick": Profile("quick", dict(width=8, latent=8, batch_size=8, updates=200, replay_capacity=4096,
+    "quick": Profile("quick", dict(width=8, latent=4, batch_size=8, updates=200, replay_capacity=4096,
                                    replay_ratio=80, warmup=16, augment_every_n=3, occupancy_stride=4,
                                    occupancy_samples=32),
                      checkpoint_every=50, log_every=10),
-    "smoke": Profile("smoke", dict(width=8, latent=8, dense_feats=32, batch_size=4, updates=6, replay_capacity=256,
+    "smoke": Profile("smoke", dict(width=8, latent=4, dense_feats=32, batch_size=4, updates=6, replay_capacity=256,
                                    replay_ratio=12, warmup=4, augment_every_n=4, occupancy_stride=8,
                                    occupancy_samples=16),
                      max_demos=2, checkpoint_every=2, log_every=1),

@@ -81,7 +81,7 @@ def test_network_is_released_shape_and_initialisation():
     torch.manual_seed(0)
     net = QAttentionNet(head_dim=218, width=16).requires_grad_(False)
     assert all(not b.any() for n, b in net.named_parameters() if n.endswith("bias"))
-    assert net.down0.b5[1][0].in_channels == 32 and net.down0.b5[2][0].out_channels == 4
+    assert net.down0.b5[0][0].in_channels == 32 and net.down0.b5[1][0].out_channels == 4
     q_map, head = net(torch.full((2, 10, 16, 16, 16), 0.3), torch.full((2, 12), 0.1))
     assert q_map.shape == (2, 16, 16, 16) and head.shape == (2, 218)
     assert float(q_map.abs().max()) > 0 and torch.allclose(q_map, q_map[:, :1, :1, :1].expand_as(q_map), atol=1e-6)

@@ -48,7 +48,9 @@ def _dense(f_in: int, f_out: int, act: bool = True) -> nn.Sequential:
 class Inception3D(nn.Module):
     """Parallel 1x1, 3x3 and two-3x3 (5x5 field) branches, concatenated to `c_out` channels.
 
-    The 3x3 branches start from a `latent`-channel 1x1 bottleneck (released 32, whatever `c_out`).
+    The 3x3 branches start from a `latent`-channel 1x1 bottleneck (released 32, whatever `c_out`). The
+    three 1x1 convolutions that read the input (the 1x1 branch and both bottlenecks) run as one
+    convolution with their outputs stacked: the same function and initial distribution, fewer kernel calls.
     """
 
     def __init__(self, c_in: int, c_out: int, latent: int = 32):
@@ -56,13 +58,15 @@ class Inception3D(nn.Module):
         if c_out % 4:
             raise ValueError(f"Inception3D needs c_out divisible by 4, got {c_out}")
         q = c_out // 4
-        self.b1 = _conv(c_in, 2 * q, 1)
-        self.b3 = nn.Sequential(_conv(c_in, latent, 1), _conv(latent, q, 3))
-        self.b5 = nn.Sequential(_conv(c_in, latent, 1), _conv(latent, latent, 3), _conv(latent, q, 3))
+        self.split = (2 * q, latent, latent)
+        self.pointwise = _conv(c_in, sum(self.split), 1)
+        self.b3 = _conv(latent, q, 3)
+        self.b5 = nn.Sequential(_conv(latent, latent, 3), _conv(latent, q, 3))
 
     def forward(self, x: torch.Tensor) -> torch.Tensor:
         """(N, c_in, D, H, W) -> (N, c_out, D, H, W)."""
-        return torch.cat([self.b1(x), self.b3(x), self.b5(x)], dim=1)
+        y1, y3, y5 = torch.split(self.pointwise(x), self.split, dim=1)
+        return torch.cat([y1, self.b3(y3), self.b5(y5)], dim=1)
 
 
 def up_block(c_in: int, c_out: int, latent: int) -> nn.Sequential:
