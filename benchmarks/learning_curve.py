@@ -5,9 +5,10 @@ Trains with the `quick` settings (width 8, batch 8, its replay and demo sampling
 updates, and after every `--every` updates scores the greedy layers on the keyframe actions of
 held-out demo seeds (`train.keyframe_accuracy`, seeds 30-39 by default: the demos are 0-29).
 Prints one JSON line per checkpoint and writes them to <run-dir>.curve.json. This is the
-measurement behind the README's "how many updates before the NBP layer leaves chance"; on 2 idle
-CPU cores Ours on press_switch takes about 0.3 s per update, both layers and the online episodes
-included (2000 updates with four accuracy checks: 9.6 min).
+measurement behind the README's "what quick learns"; on 2 CPU cores Ours on press_switch takes
+about 0.45 s per update, both layers and the online episodes included (2000 updates with four
+accuracy checks: 15.7 min). `--set FIELD=VALUE` overrides further method-config fields (JSON
+values) for diagnostics; the run is then named after them.
 """
 
 from __future__ import annotations

@@ -40,9 +40,10 @@ DEFAULT_EPISODES = {"smoke": 2, "quick": 10, "paper": 100}
 DEFAULT_SEEDS = {"smoke": 1, "quick": 1, "paper": 3}
 """Training seeds per (method, task) when --seeds is not given: the paper's 3 on GPUs; one on CPU,
 so that quick's 8 x 8 grid is 64 runs."""
-ESTIMATED_SECONDS = {"smoke": 60, "quick": 110, "paper": 6 * 3600}
+ESTIMATED_SECONDS = {"smoke": 60, "quick": 120, "paper": 6 * 3600}
 """Rough wall time of one run (train + evaluate) per profile, for the plan: smoke and quick on
-2 CPU cores, paper on one GPU (see README for the measured values)."""
+2 CPU cores (quick: 100-145 s, 119 s on average, over four runs with the released U-Net), paper on
+one GPU (a guess; see README)."""
 
 
 @dataclass(frozen=True)
