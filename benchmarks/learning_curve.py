@@ -1,13 +1,16 @@
 """Held-out keyframe accuracy of a method's layers against updates, at the quick profile's scale.
 
 Run: python3 benchmarks/learning_curve.py [--task press_switch] [--method ours] [--updates 1000] [--every 250]
+     [--episodes 10]
 Trains with the `quick` settings (width 8, batch 8, its replay and demo sampling) but `--updates`
 updates, and after every `--every` updates scores the greedy layers on the keyframe actions of
-held-out demo seeds (`train.keyframe_accuracy`, seeds 30-39 by default: the demos are 0-29).
+held-out demo seeds (`train.keyframe_accuracy`, seeds 30-39 by default: the demos are 0-29) and,
+with `--episodes N`, runs N episodes of the benchmark's evaluation protocol (its seed-0 env seeds):
+success rate, episode length and the execution-failure / timeout shares.
 Prints one JSON line per checkpoint and writes them to <run-dir>.curve.json. This is the
 measurement behind the README's "what quick learns"; on 2 CPU cores Ours on press_switch takes
-about 0.45 s per update, both layers and the online episodes included (2000 updates with four
-accuracy checks: 15.7 min). `--set FIELD=VALUE` overrides further method-config fields (JSON
+0.3-0.45 s per update, both layers and the online episodes included (2000 updates with four
+checks of 30 keyframes and 10 evaluation episodes each: 13.2 min). `--set FIELD=VALUE` overrides further method-config fields (JSON
 values) for diagnostics; the run is then named after them.
 """
 
@@ -19,7 +22,7 @@ import time
 from dataclasses import replace
 from pathlib import Path
 
-from ota_skill import train
+from ota_skill import evaluate, metrics, train
 from ota_skill.files import atomic_write_text
 
 
@@ -32,11 +35,13 @@ def main() -> None:
     p.add_argument("--heldout", default="30-39", metavar="A-B", help="demo seeds to score")
     p.add_argument("--run-dir", default="runs/learning_curve")
     p.add_argument("--demo-dir", default=str(train.DEFAULT_ROOT))
+    p.add_argument("--episodes", type=int, default=0,
+                   help="also run this many episodes of the evaluation protocol at every check (bench seeds)")
     p.add_argument("--set", nargs="*", default=[], metavar="FIELD=VALUE",
                    help="further method-config overrides (JSON values), e.g. nbp_lr=0.002")
     args = p.parse_args()
-    if args.updates < 1 or args.every < 1:
-        p.error("--updates and --every must be positive")
+    if args.updates < 1 or args.every < 1 or args.episodes < 0:
+        p.error("--updates and --every must be positive, --episodes >= 0")
     lo, hi = (int(x) for x in args.heldout.split("-"))
     sets = dict(kv.split("=", 1) for kv in args.set)
     quick = train.PROFILES["quick"]
@@ -50,7 +55,11 @@ def main() -> None:
     def score(event: str, counters: dict) -> None:
         if event != "checkpoint":
             return
-        acc = train.keyframe_accuracy(train.load_policy(run_dir), args.task, list(range(lo, hi + 1)), args.demo_dir)
+        policy = train.load_policy(run_dir)
+        acc = train.keyframe_accuracy(policy, args.task, list(range(lo, hi + 1)), args.demo_dir)
+        if args.episodes:
+            summary = metrics.summarise(evaluate.evaluate(policy, args.task, 0, args.episodes))
+            acc.update({f"eval/{k}": summary[k] for k in ("sr", "el", "ef", "to")})
         curve.append({"updates": counters["updates"], "wall_s": round(time.time() - began, 1), **acc})
         print(json.dumps(curve[-1]), flush=True)
 
