@@ -10,8 +10,8 @@ success rate, episode length and the execution-failure / timeout shares.
 Prints one JSON line per checkpoint and writes them to <run-dir>.curve.json. This is the
 measurement behind the README's "what quick learns"; on 2 CPU cores Ours on press_switch takes
 0.3-0.45 s per update, both layers and the online episodes included (2000 updates with four
-checks of 30 keyframes and 10 evaluation episodes each: 13.2 min). `--set FIELD=VALUE` overrides further method-config fields (JSON
-values) for diagnostics; the run is then named after them.
+checks of 30 keyframes and 10 evaluation episodes each: 13.2 min). `--set FIELD=VALUE` overrides
+further method-config fields (JSON values) for diagnostics; the run is then named after them.
 """
 
 from __future__ import annotations
@@ -19,10 +19,11 @@ from __future__ import annotations
 import argparse
 import json
 import time
-from dataclasses import replace
+from dataclasses import fields, replace
 from pathlib import Path
 
 from ota_skill import evaluate, metrics, train
+from ota_skill.agents.methods import MethodConfig
 from ota_skill.files import atomic_write_text
 
 
@@ -43,11 +44,18 @@ def main() -> None:
     if args.updates < 1 or args.every < 1 or args.episodes < 0:
         p.error("--updates and --every must be positive, --episodes >= 0")
     lo, hi = (int(x) for x in args.heldout.split("-"))
+    known = {f.name for f in fields(MethodConfig)}
+    if bad := [kv for kv in args.set if "=" not in kv or kv.split("=", 1)[0] not in known]:
+        p.error(f"--set takes FIELD=VALUE with a MethodConfig field; got {bad}")
     sets = dict(kv.split("=", 1) for kv in args.set)
+    try:
+        values = {k: json.loads(v) for k, v in sets.items()}
+    except json.JSONDecodeError as e:
+        p.error(f"--set values must be JSON: {e}")
     quick = train.PROFILES["quick"]
     name = "-".join([f"quick-{args.updates}", *(f"{k}{v}" for k, v in sets.items())])
     train.PROFILES[name] = replace(quick, name=name, overrides={**quick.overrides, "updates": args.updates,
-                                                                **{k: json.loads(v) for k, v in sets.items()}},
+                                                                **values},
                                    checkpoint_every=args.every)
     run_dir = Path(args.run_dir) / f"{args.task}__{args.method}__{name}"
     curve, began = [], time.time()

@@ -74,7 +74,6 @@ def test_heads_shapes_at_width_16():
     PAPER_GRID.validate(nbv.act(obs).action)
 
 
-
 def test_network_is_released_shape_and_initialisation():
     # As C2FARM's Qattention3DNet: zero biases, 32-channel inception bottleneck, replicate padding, so
     # a uniform grid gives a uniform Q-map (zero padding would make the border voxels differ).
@@ -85,6 +84,7 @@ def test_network_is_released_shape_and_initialisation():
     q_map, head = net(torch.full((2, 10, 16, 16, 16), 0.3), torch.full((2, 12), 0.1))
     assert q_map.shape == (2, 16, 16, 16) and head.shape == (2, 218)
     assert float(q_map.abs().max()) > 0 and torch.allclose(q_map, q_map[:, :1, :1, :1].expand_as(q_map), atol=1e-6)
+
 
 @pytest.mark.parametrize("align", [True, False])
 def test_nbv_roi_and_viewpoint_round_trip(align: bool):

@@ -22,27 +22,25 @@ SOFTMAX_TEMPERATURE = 0.01
 """Temperature of the spatial soft-argmax features (C2FARM's SpatialSoftmax3D)."""
 
 
-def _init(layer: nn.Conv3d | nn.Linear, act: bool) -> None:
-    """The released initialisation: Kaiming-uniform for leaky-ReLU layers, Xavier-uniform otherwise; zero bias."""
+def _block(layer: nn.Conv3d | nn.Linear, act: bool) -> nn.Sequential:
+    """`layer` with the released initialisation (Kaiming-uniform before a leaky ReLU, else Xavier-uniform;
+    zero bias), followed by leaky ReLU when `act`."""
     if act:
         nn.init.kaiming_uniform_(layer.weight, a=LRELU_SLOPE, nonlinearity="leaky_relu")
     else:
         nn.init.xavier_uniform_(layer.weight, gain=nn.init.calculate_gain("linear"))
     nn.init.zeros_(layer.bias)
+    return nn.Sequential(layer, nn.LeakyReLU(LRELU_SLOPE)) if act else nn.Sequential(layer)
 
 
 def _conv(c_in: int, c_out: int, k: int, act: bool = True) -> nn.Sequential:
     """A same-size 3D convolution (replicate padding), optionally followed by leaky ReLU."""
-    conv = nn.Conv3d(c_in, c_out, k, padding=k // 2, padding_mode="replicate" if k > 1 else "zeros")
-    _init(conv, act)
-    return nn.Sequential(conv, nn.LeakyReLU(LRELU_SLOPE)) if act else nn.Sequential(conv)
+    return _block(nn.Conv3d(c_in, c_out, k, padding=k // 2, padding_mode="replicate" if k > 1 else "zeros"), act)
 
 
 def _dense(f_in: int, f_out: int, act: bool = True) -> nn.Sequential:
     """A linear layer, optionally followed by leaky ReLU."""
-    linear = nn.Linear(f_in, f_out)
-    _init(linear, act)
-    return nn.Sequential(linear, nn.LeakyReLU(LRELU_SLOPE)) if act else nn.Sequential(linear)
+    return _block(nn.Linear(f_in, f_out), act)
 
 
 class Inception3D(nn.Module):
