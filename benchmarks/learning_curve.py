@@ -2,7 +2,7 @@
 
 Run: python3 benchmarks/learning_curve.py [--task press_switch] [--method ours] [--updates 1000] [--every 250]
      [--episodes 10]
-Trains with the `quick` settings (width 8, batch 8, its replay and demo sampling) but `--updates`
+Trains with the `quick` settings (width 8, batch 8, 4x learning rates, its replay and demo sampling) but `--updates`
 updates, and after every `--every` updates scores the greedy layers on the keyframe actions of
 held-out demo seeds (`train.keyframe_accuracy`, seeds 30-39 by default: the demos are 0-29) and,
 with `--episodes N`, runs N episodes of the benchmark's evaluation protocol (its seed-0 env seeds):
@@ -11,7 +11,8 @@ Prints one JSON line per checkpoint and writes them to <run-dir>.curve.json. Thi
 measurement behind the README's "what quick learns"; on 2 CPU cores Ours on press_switch takes
 0.3-0.45 s per update, both layers and the online episodes included (2000 updates with four
 checks of 30 keyframes and 10 evaluation episodes each: 13.2 min). `--set FIELD=VALUE` overrides
-further method-config fields (JSON values) for diagnostics; the run is then named after them.
+further method-config fields (JSON values, taken as they are: a learning rate set here is not scaled)
+for diagnostics; the run is then named after them.
 """
 
 from __future__ import annotations

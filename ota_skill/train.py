@@ -20,9 +20,10 @@ the checkpoint: weights, optimiser, counters and RNG states come back; the repla
 demos (its online part is not checkpointed: at the paper's scale it is tens of GB), and metrics rows
 newer than the checkpoint are dropped. `load_policy(run_dir)` gives the evaluation-facing `Policy`.
 
-Profiles (`PROFILES`) override the scale fields of a method config: `paper` (none: 40,000 updates,
-batch 128, width 64; for a CUDA GPU), `quick` (the CPU default, about 2 minutes for one task and
-method) and `smoke` (seconds of learning, for tests).
+Profiles (`PROFILES`) override the scale fields of a method config and may scale its learning rates:
+`paper` (none: 40,000 updates, batch 128, width 64, lr 5e-4; for a CUDA GPU), `quick` (the CPU default,
+about 2 minutes for one task and method; 200 updates at 4x the learning rates) and `smoke` (seconds of
+learning, for tests).
 """
 
 from __future__ import annotations
@@ -65,6 +66,8 @@ class Profile:
     """Profile name, recorded in every run."""
     overrides: dict = field(default_factory=dict)
     """MethodConfig field -> value at this scale (empty: the method's paper-scale values)."""
+    lr_scale: float = 1.0
+    """Multiplier on the method's learning rates (`nbv_lr`, `nbp_lr`; a rate of 0 stays 0) before `overrides`."""
     max_demos: int | None = None
     """Cap on the method's demo count (None: as the method says)."""
     checkpoint_every: int = 1000
@@ -78,7 +81,7 @@ PROFILES: dict[str, Profile] = {
     "quick": Profile("quick", dict(width=8, latent=4, batch_size=8, updates=200, replay_capacity=4096,
                                    replay_ratio=80, warmup=16, augment_every_n=3, occupancy_stride=4,
                                    occupancy_samples=32),
-                     checkpoint_every=50, log_every=10),
+                     lr_scale=4.0, checkpoint_every=50, log_every=10),
     "smoke": Profile("smoke", dict(width=8, latent=4, dense_feats=32, batch_size=4, updates=6, replay_capacity=256,
                                    replay_ratio=12, warmup=4, augment_every_n=4, occupancy_stride=8,
                                    occupancy_samples=16),
@@ -99,7 +102,7 @@ def resolve(method: str | MethodConfig, profile: str) -> MethodConfig:
         raise ValueError(f"unknown profile {profile!r}: use one of {sorted(PROFILES)}")
     cfg = load_method(method) if isinstance(method, str) else method
     p = PROFILES[profile]
-    cfg = replace(cfg, **p.overrides)
+    cfg = replace(cfg, **{"nbv_lr": cfg.nbv_lr * p.lr_scale, "nbp_lr": cfg.nbp_lr * p.lr_scale, **p.overrides})
     return replace(cfg, demos=min(cfg.demos, p.max_demos)) if p.max_demos is not None else cfg
 
 

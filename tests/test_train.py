@@ -54,12 +54,14 @@ def test_config_errors():
         resolve("ours", "nope")
 
 
-def test_profiles_override_scale_only():
+def test_profiles_override_scale_and_learning_rates_only():
     paper, quick = resolve("ours", "paper"), resolve("ours", "quick")
     assert paper == load_method("ours")
     assert quick.width == PROFILES["quick"].overrides["width"] and quick.updates < paper.updates
-    assert (quick.nbv_lr, quick.gamma, quick.tau, quick.replay_alpha) == (paper.nbv_lr, paper.gamma, paper.tau,
-                                                                        paper.replay_alpha)
+    scale = PROFILES["quick"].lr_scale
+    assert (quick.nbv_lr, quick.nbp_lr) == (scale * paper.nbv_lr, scale * paper.nbp_lr)
+    assert (quick.gamma, quick.tau, quick.replay_alpha) == (paper.gamma, paper.tau, paper.replay_alpha)
+    assert resolve("random_active", "quick").nbv_lr == 0
     assert resolve("ours", "smoke").demos == PROFILES["smoke"].max_demos
 
 
