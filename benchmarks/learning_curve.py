@@ -55,9 +55,8 @@ def main() -> None:
         p.error(f"--set values must be JSON: {e}")
     quick = train.PROFILES["quick"]
     name = "-".join([f"quick-{args.updates}", *(f"{k}{v}" for k, v in sets.items())])
-    train.PROFILES[name] = replace(quick, name=name, overrides={**quick.overrides, "updates": args.updates,
-                                                                **values},
-                                   checkpoint_every=args.every)
+    profile = replace(quick, name=name, overrides={**quick.overrides, "updates": args.updates, **values},
+                      checkpoint_every=args.every)
     run_dir = Path(args.run_dir) / f"{args.task}__{args.method}__{name}"
     curve, began = [], time.time()
 
@@ -72,7 +71,7 @@ def main() -> None:
         curve.append({"updates": counters["updates"], "wall_s": round(time.time() - began, 1), **acc})
         print(json.dumps(curve[-1]), flush=True)
 
-    train.train(args.task, args.method, 0, name, run_dir, demo_root=args.demo_dir, progress=False, callback=score)
+    train.train(args.task, args.method, 0, profile, run_dir, demo_root=args.demo_dir, progress=False, callback=score)
     atomic_write_text(run_dir.parent / f"{run_dir.name}.curve.json", json.dumps(curve, indent=1))
 
 

@@ -96,12 +96,19 @@ CHECKPOINT = "checkpoint.safetensors"
 """File name of the latest checkpoint in a run directory."""
 
 
-def resolve(method: str | MethodConfig, profile: str) -> MethodConfig:
-    """The method config at a profile's scale."""
+def get_profile(profile: str | Profile) -> Profile:
+    """A profile by name from `PROFILES`, or a `Profile` as it is (e.g. a benchmark's variant of one)."""
+    if isinstance(profile, Profile):
+        return profile
     if profile not in PROFILES:
         raise ValueError(f"unknown profile {profile!r}: use one of {sorted(PROFILES)}")
+    return PROFILES[profile]
+
+
+def resolve(method: str | MethodConfig, profile: str | Profile) -> MethodConfig:
+    """The method config at a profile's scale."""
+    p = get_profile(profile)
     cfg = load_method(method) if isinstance(method, str) else method
-    p = PROFILES[profile]
     cfg = replace(cfg, **{"nbv_lr": cfg.nbv_lr * p.lr_scale, "nbp_lr": cfg.nbp_lr * p.lr_scale, **p.overrides})
     return replace(cfg, demos=min(cfg.demos, p.max_demos)) if p.max_demos is not None else cfg
 
@@ -292,14 +299,14 @@ def _wandb_run(run_dir: Path, name: str, config: dict):
 
 
 # -- the trainer -------------------------------------------------------------------------------------
-def run_config(task: str, method: str | MethodConfig, seed: int, profile: str) -> dict:
+def run_config(task: str, method: str | MethodConfig, seed: int, profile: str | Profile) -> dict:
     """What a run directory's `config.json` records: everything that determines the training run."""
     cfg = resolve(method, profile)
-    return {"task": task, "method": cfg.name, "seed": seed, "profile": profile,
+    return {"task": task, "method": cfg.name, "seed": seed, "profile": get_profile(profile).name,
             "demo_version": task_version(tasks.env_class(task)), "config": cfg.to_dict()}
 
 
-def train(task: str, method: str, seed: int = 0, profile: str = "quick", run_dir: str | Path | None = None,
+def train(task: str, method: str, seed: int = 0, profile: str | Profile = "quick", run_dir: str | Path | None = None,
           resume: bool = False, use_wandb: bool = False, demo_root: str | Path = DEFAULT_ROOT,
           device: str | None = None, progress: bool = True,
           callback: Callable[[str, dict], None] | None = None) -> Path:
@@ -310,9 +317,8 @@ def train(task: str, method: str, seed: int = 0, profile: str = "quick", run_dir
     """
     began = time.time()
     tasks.env_id(task)
-    cfg = resolve(method, profile)
-    prof = PROFILES[profile]
-    name = f"{task}__{cfg.name}__{seed}__{profile}"
+    cfg, prof = resolve(method, profile), get_profile(profile)
+    name = f"{task}__{cfg.name}__{seed}__{prof.name}"
     run_dir = Path(run_dir or Path("runs") / name)
     run_dir.mkdir(parents=True, exist_ok=True)
     resolved = run_config(task, method, seed, profile)

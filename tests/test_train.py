@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import json
 import math
+from dataclasses import replace
 
 import pytest
 import torch
@@ -12,7 +13,7 @@ from ota_skill import names
 from ota_skill.agents.methods import BASELINES_DIR, MethodConfig, load_method
 from ota_skill.agents.stack import Policy, Stack, bc_loss
 from ota_skill.sim.active_env import Phase
-from ota_skill.train import CHECKPOINT, PROFILES, load_policy, main, read_checkpoint, resolve, train
+from ota_skill.train import CHECKPOINT, PROFILES, load_policy, main, read_checkpoint, resolve, run_config, train
 
 TASK = "press_switch"
 
@@ -62,6 +63,9 @@ def test_profiles_override_scale_and_learning_rates_only():
     assert (quick.nbv_lr, quick.nbp_lr) == (scale * paper.nbv_lr, scale * paper.nbp_lr)
     assert (quick.gamma, quick.tau, quick.replay_alpha) == (paper.gamma, paper.tau, paper.replay_alpha)
     assert resolve("random_active", "quick").nbv_lr == 0
+    variant = replace(PROFILES["quick"], name="quick-400", overrides={**PROFILES["quick"].overrides, "updates": 400})
+    assert resolve("ours", variant) == replace(quick, updates=400)
+    assert run_config("press_switch", "ours", 0, variant)["profile"] == "quick-400" and "quick-400" not in PROFILES
     assert resolve("ours", "smoke").demos == PROFILES["smoke"].max_demos
 
 
