@@ -40,10 +40,10 @@ DEFAULT_EPISODES = {"smoke": 2, "quick": 10, "paper": 100}
 DEFAULT_SEEDS = {"smoke": 1, "quick": 1, "paper": 3}
 """Training seeds per (method, task) when --seeds is not given: the paper's 3 on GPUs; one on CPU,
 so that quick's 8 x 8 grid is 64 runs."""
-ESTIMATED_SECONDS = {"smoke": 60, "quick": 120, "paper": 6 * 3600}
+ESTIMATED_SECONDS = {"smoke": 60, "quick": 105, "paper": 6 * 3600}
 """Rough wall time of one run (train + evaluate) per profile, for the plan: smoke and quick on
-2 CPU cores (quick: 100-145 s, 119 s on average, over four runs with the released U-Net), paper on
-one GPU (a guess; see README)."""
+2 CPU cores (quick: 47-151 s, 103 s on average, over the 64-run grid at 6418d4f), paper on one GPU
+(a guess; see README)."""
 
 
 @dataclass(frozen=True)
