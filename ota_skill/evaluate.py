@@ -3,8 +3,9 @@
 Protocol (paper Sec. V): at most ``MAX_STEPS`` observe+act steps per episode, variation 0;
 evaluation seeds are disjoint from the demo seeds (0..) and fixed per seed index, so every
 method sees the same scenes: episode e of seed index s uses env seed
-``EVAL_SEED_BASE + 1000 * s + e``. An episode ends in success, in an execution failure (the
-executor's ``ik_failed`` / ``not_reached``) or in a timeout.
+``EVAL_SEED_BASE + 1000 * s + e``. An episode ends in success, in an execution failure (an
+invalid action: the executor's ``ik_failed`` / ``out_of_workspace``) or in a timeout; a
+``not_reached`` step (a motion blocked by contact) is recorded and the episode goes on.
 
 A policy needs only the environment interface (``Policy``): ``observe`` returns a viewpoint
 (N, 2) for the observe phase (active methods), ``act`` a gripper target (N, 8). Targets are
@@ -34,8 +35,8 @@ EVAL_SEED_BASE = 10_000
 MEASURE_OCCUPANCY = OccupancyConfig()
 """Occupancy of the entropy measurements (ASSIG / AIIG / VOR): the released code's (2 cm voxels, every pixel,
 128 samples per ray). Coarser settings leave free voxels between rays unseen, which biases against far cameras."""
-STATUS_NAMES = {Status.REACHED: "reached", Status.IK_FAILED: "ik_failed", Status.NOT_REACHED: "not_reached"}
-"""Executor status code -> metrics name."""
+STATUS_NAMES = {s: s.name.lower() for s in Status}
+"""Executor status code -> metrics name (`metrics.EXECUTOR_STATUSES`)."""
 
 
 class Policy(Protocol):

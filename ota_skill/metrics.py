@@ -21,10 +21,12 @@ MAX_STEPS = 10
 """Act steps per episode (paper Sec. V: episodes are limited to 10 steps)."""
 
 ENDS: tuple[str, ...] = ("success", "timeout", "execution_failure")
-"""How an episode ends: task solved; `MAX_STEPS` used up; the executor failed a step."""
+"""How an episode ends: task solved; `MAX_STEPS` used up; an invalid action (the executor's `ik_failed` or
+`out_of_workspace`; with the env's strict execution also `not_reached`)."""
 
-EXECUTOR_STATUSES: tuple[str, ...] = ("reached", "ik_failed", "not_reached")
-"""Executor status per act step; every status but `reached` is an execution failure."""
+EXECUTOR_STATUSES: tuple[str, ...] = ("reached", "ik_failed", "not_reached", "out_of_workspace")
+"""Executor status per act step (`ota_skill.sim.Status`, lower-cased); `not_reached` (a motion blocked by
+contact) is recorded, and the episode goes on unless the env executes strictly."""
 
 METRICS: tuple[str, ...] = ("sr", "el", "ef", "to", "fi", "ni", "assig", "assig_max", "aiig", "aiig_max")
 """Keys of `summarise`, in the paper's order (also the leaderboard's metric columns)."""
@@ -136,7 +138,7 @@ def episode_length(records: list[EpisodeRecord]) -> float:
 
 
 def execution_failure_rate(records: list[EpisodeRecord]) -> float:
-    """EF: fraction of episodes ended by an executor failure status."""
+    """EF: fraction of episodes ended by an invalid action (an execution failure)."""
     return _mean([float(r.end == "execution_failure") for r in records])
 
 

@@ -6,10 +6,11 @@ ota_method.md sections 2 and 7-8; YARR's `PyTorchTrainRunner` made synchronous):
 1. Seed once (torch, and numpy generators derived from the seed for demo jitter, replay sampling and
    the env's training episodes).
 2. Fill the prioritised replay with the method's demo transitions (`augment.plan_episode` +
-   `augment.demo_rows`).
-3. Alternate online env steps (NBV observe -> NBP act, auxiliary rewards, one replay row per step)
-   and updates, so that batch_size * updates / online transitions stays <= `replay_ratio`; no update
-   before `warmup` transitions. Soft target updates happen inside every layer update.
+   `augment.demo_rows`), each chain's rows with the method's `n_step` returns (`agents.returns`).
+3. Alternate online env steps (NBV observe -> NBP act, auxiliary rewards, one replay row per step, an
+   episode's rows added when it ends, with n-step returns along it) and updates, so that
+   batch_size * updates / online transitions stays <= `replay_ratio`; no update before `warmup`
+   transitions. Soft target updates happen inside every layer update.
 4. Every `checkpoint_every` updates write `checkpoint.safetensors` atomically (both layers with target
    nets and Adam state, the torch RNG, and in its metadata the counters and numpy RNG states).
 
@@ -54,7 +55,7 @@ from ota_skill.demos.__main__ import collect
 from ota_skill.demos.storage import DEFAULT_ROOT, DemoStore, task_version
 from ota_skill.files import atomic_path, atomic_write_text
 from ota_skill.sim.active_env import ActiveCameraEnv
-from ota_skill.sim.executor import Status
+from ota_skill.sim.executor import is_invalid
 from ota_skill.vision.occupancy import OccupancyConfig, roi_entropy
 
 
@@ -146,12 +147,11 @@ def demo_episodes(task: str, count: int, root=DEFAULT_ROOT, first_seed: int = 0)
 
 def fill_demos(stack: Stack, replay: PrioritizedReplayBuffer, episodes: list, rng: np.random.Generator,
                env=None) -> int:
-    """Add every demo's planned transitions to the replay; returns how many."""
+    """Add every demo's planned transitions (with the method's n-step returns) to the replay; returns how many."""
     added = 0
     for ep in episodes:
         plan = augment.plan_episode(ep, augment_config(stack.config), rng)
-        rows, terminal, timeout = augment.demo_rows(stack, ep, plan, env)
-        replay.add(rows, terminal, timeout)
+        replay.add(*stack.n_step_rows(*augment.demo_rows(stack, ep, plan, env)))
         added += len(plan)
     return added
 
@@ -161,24 +161,25 @@ class OnlineRunner:
     """Steps one env with the stack: observe (active) -> act -> auxiliary rewards -> replay rows.
 
     The next-state fields of step t are step t + 1's inputs; the last step of an episode takes them from
-    `Stack.preview` of the final observation (the camera stays where it is).
+    `Stack.preview` of the final observation (the camera stays where it is). An episode's rows are handed
+    over when it ends, as one chain (so that n-step returns can be formed along it).
     """
 
     def __init__(self, env, stack: Stack, seeds: Iterator[int], deterministic: bool = True):
         self.env, self.stack, self.seeds, self.deterministic = env, stack, seeds, deterministic
         cfg = stack.config
         self.occupancy = OccupancyConfig(stride=cfg.occupancy_stride, samples=cfg.occupancy_samples)
-        self.obs, self.pending, self.steps = None, None, 0
+        self.obs, self.pending, self.steps, self.rows = None, None, 0, []
         self.episodes, self.successes = 0, deque(maxlen=SUCCESS_WINDOW)
         self.episode_log: dict | None = None
 
-    def step(self) -> list[tuple[dict, torch.Tensor, torch.Tensor]]:
-        """One act step (after its observe step); returns the replay rows completed by it (0, 1 or 2)."""
+    def step(self) -> tuple[dict, torch.Tensor, torch.Tensor] | None:
+        """One act step (after its observe step); at the end of an episode its rows (T, ...), terminal and timeout."""
         stack = self.stack
         if self.obs is None:
             self.obs, _ = self.env.reset(seed=next(self.seeds))
             stack.reset()
-            self.pending, self.steps = None, 0
+            self.pending, self.steps, self.rows = None, 0, []
         obs_t = self.obs
         obs_v = obs_t
         if stack.active:
@@ -186,9 +187,8 @@ class OnlineRunner:
             obs_v, *_ = self.env.step({"view": view})
         pose = stack.act(obs_v, self.deterministic).action
         rows, roi = dict(stack.step_rows), stack.roi
-        done = []
         if self.pending is not None:
-            done.append(self._finish(self.pending, rows))
+            self.rows.append(self._finish(self.pending, rows))
         obs_n, _, terminated, truncated, info = self.env.step({"pose": pose})
         self.steps += 1
         truncated = truncated | (self.steps >= ActiveCameraEnv.MAX_STEPS)
@@ -198,16 +198,18 @@ class OnlineRunner:
         self.pending = ({**{k: v.cpu() for k, v in rows.items()}, "reward": augment.TERMINAL_REWARD * success,
                          f"{n}_aux_reward": nbv_aux.cpu(), f"{p}_aux_reward": nbp_aux.cpu()},
                         terminated.cpu(), truncated.cpu() & ~terminated.cpu())
-        if bool(terminated[0] | truncated[0]):
-            done.append(self._finish(self.pending, None, stack.preview(obs_n)))
-            self.episodes += 1
-            self.successes.append(float(success[0]))
-            self.episode_log = {"train/episode_success": float(success[0]), "train/episode_length": self.steps,
-                                "train/execution_failure": float(info["fail"][0])}
-            self.obs, self.pending = None, None
-        else:
+        if not bool(terminated[0] | truncated[0]):
             self.obs = obs_n
-        return done
+            return None
+        self.rows.append(self._finish(self.pending, None, stack.preview(obs_n)))
+        self.episodes += 1
+        self.successes.append(float(success[0]))
+        self.episode_log = {"train/episode_success": float(success[0]), "train/episode_length": self.steps,
+                            "train/execution_failure": float(info["fail"][0])}
+        episode = ({k: torch.cat([r[k] for r, _, _ in self.rows]) for k in self.rows[0][0]},
+                   torch.cat([t for _, t, _ in self.rows]), torch.cat([o for _, _, o in self.rows]))
+        self.obs, self.pending, self.rows = None, None, []
+        return episode
 
     def _finish(self, pending, next_rows: dict | None, preview: dict | None = None):
         """A pending row with its next-state fields from the next step's rows (or a preview)."""
@@ -230,7 +232,7 @@ class OnlineRunner:
         roi = roi.cpu()
         after = augment.obs_logodds(obs_v, stack.cameras, bounds, self.occupancy).cpu()
         nonempty = rewards.roi_nonempty(after, bounds, roi, cfg.roi_size, cfg.occupied_probability)
-        executed = info["execution_status"].cpu() == Status.REACHED
+        executed = ~is_invalid(info["execution_status"].cpu())
         r_i = rewards.interaction_reward(executed, obs_n["extra"]["tcp_pose"][:, :3].cpu().float(), roi, nonempty,
                                          cfg.reach_reward, cfg.reach_radius)
         r_e = zeros
@@ -375,9 +377,10 @@ def train(task: str, method: str, seed: int = 0, profile: str | Profile = "quick
             while runner is not None and (len(replay) < cfg.warmup or cfg.batch_size * (counters["updates"] + 1)
                                           > cfg.replay_ratio * max(counters["online_transitions"], 1)):
                 started = runner.obs is None
-                for row, terminal, timeout in runner.step():
-                    replay.add(row, terminal, timeout)
-                    counters["online_transitions"] += 1
+                episode = runner.step()
+                if episode is not None:
+                    replay.add(*stack.n_step_rows(*episode))
+                    counters["online_transitions"] += len(episode[1])
                 counters["env_episode"] += started
                 if runner.episode_log is not None:
                     counters["episodes"] = runner.episodes
@@ -437,20 +440,24 @@ def keyframe_accuracy(policy: Policy, task: str, seeds: list[int], root=DEFAULT_
 
     NBP: its input is the post-NBV keyframe view cropped around the true target's depth-0 voxel; scored are
     the position voxel (exact and within one voxel per axis), each rotation bin, all three, and the gripper.
-    Depth 0: the ROI voxel (exact / within one) and, with viewpoint heads, the viewpoint bins. Chance = one
-    uniform guess.
+    Depth 0: the ROI voxel (exact / within one) and, with viewpoint heads, the viewpoint bins. Each score is
+    also given apart for the final waypoint (`<layer>/final/<score>`, the rewarded transition) and the
+    others (`<layer>/other/<score>`, reached by value only through bootstrapping), with their counts
+    (`transitions/final`, `transitions/other`). Chance = one uniform guess.
     """
     stack = policy.stack
     cfg = replace(stack.config, augmentation=False, roi_jitter=0.0, aux_rewards=False)
     env = None if stack.active else make_env(task, cfg.camera_set)
     hits: dict[str, list[torch.Tensor]] = {}
+    finals: list[torch.Tensor] = []
     probe = copy.copy(stack)
     probe.config = cfg
     for ep in demo_episodes(task, len(seeds), root, first_seed=min(seeds)):
         if ep.seed not in seeds:
             continue
         plan = augment.plan_episode(ep, augment_config(cfg), np.random.default_rng(0))
-        rows, _, _ = augment.demo_rows(probe, ep, plan, env)
+        rows, terminal, _ = augment.demo_rows(probe, ep, plan, env)
+        finals.append(terminal)
         for layer in (stack.nbv, stack.nbp):
             n = layer.layer_config.name
             q_map, head_q = layer.layer.online(rows[f"{n}_voxels"].to(layer.layer.device, torch.float32),
@@ -465,12 +472,20 @@ def keyframe_accuracy(policy: Policy, task: str, seeds: list[int], root=DEFAULT_
                 hits.setdefault(f"{n}/rotation", []).append((bins[:, :3] == label_bins[:, :3]).all(-1))
     if env is not None:
         env.close()
-    out = {k: float(torch.cat(v).float().mean()) for k, v in hits.items()}
+    final = torch.cat(finals)
+    out = {}
+    for key, parts in hits.items():
+        h = torch.cat(parts).float()
+        layer, score = key.split("/", 1)
+        out[key] = float(h.mean())
+        for part, mask in (("final", final), ("other", ~final)):
+            out[f"{layer}/{part}/{score}"] = float(h[mask].mean()) if mask.any() else math.nan
     s = stack.nbp.layer_config.voxel_size
     out["chance/voxel"], out["chance/voxel_within_1"] = 1 / s**3, (3 / s) ** 3
     r = stack.nbp.layer_config.head_bins[0]
     out["chance/rot_axis"], out["chance/rotation"], out["chance/gripper"] = 1 / r, 1 / r**3, 0.5
-    out["transitions"] = float(len(torch.cat(hits[f"{stack.nbp.layer_config.name}/voxel"])))
+    out["transitions"] = float(len(final))
+    out["transitions/final"], out["transitions/other"] = float(final.sum()), float((~final).sum())
     return out
 
 

@@ -118,3 +118,45 @@ def test_demo_rows_of_a_recorded_demo(press_switch_demo):
     # the crop is occupied somewhere, and the aux rewards are r_i (+0.02 / 0) plus r_e on the NBV side
     assert (rows["nbp_voxels"][:, 9].flatten(1).amax(-1) > 0).float().mean() > 0.5
     assert all(r == pytest.approx(0.0) or r == pytest.approx(0.02) for r in rows["nbp_aux_reward"].tolist())
+
+
+# Two waypoints with motion frames: waypoint 0 sweeps over 1-2, the camera arrives at 3, the arm moves
+# through 4 and 5 and arrives at 6; waypoint 1 needs no camera move (7), the arm passes 8 and arrives at 9.
+M_STAGES = np.array([0, 1, 1, 1, 3, 3, 2, 1, 3, 2])
+M_KEYFRAMES = np.array([0, 0, 0, 1, 0, 0, 1, 1, 0, 1], dtype=bool)
+M_WAYPOINTS = np.array([-1, 0, 0, 0, 0, 0, 0, 1, 1, 1])
+M_CAMERAS = np.stack([np.array([0.6, 0.1 * i]) for i in range(10)]).astype(np.float32)
+
+
+def motion_plan(config: AugmentConfig):
+    return plan_transitions(M_STAGES, M_KEYFRAMES, M_WAYPOINTS, M_CAMERAS, POSES[:2], config, np.random.default_rng(0))
+
+
+def test_motion_frames_belong_to_their_waypoint():
+    pairs = keyframe_pairs(M_STAGES, M_KEYFRAMES, M_WAYPOINTS)
+    assert [(p.pre, p.sweep, p.view, p.motion, p.pose) for p in pairs] == [(0, (1, 2), 3, (4, 5), 6),
+                                                                           (6, (), 7, (8,), 9)]
+    stages = M_STAGES.copy()
+    stages[2] = 3  # a motion frame before the camera arrived
+    with pytest.raises(ValueError, match="motion frames"):
+        keyframe_pairs(stages, M_KEYFRAMES, M_WAYPOINTS)
+
+
+@pytest.mark.parametrize("config, count", [
+    # active: waypoint 0 starts 0..3 with 3, 2, 1, 1 views (7 chains of 2) + motion starts 4, 5 (2 chains of 2);
+    # waypoint 1 starts 6, 7 (2 chains of 1) + motion start 8 (1 chain of 1)
+    (AugmentConfig(every_n=1), 7 * 2 + 2 * 2 + 2 + 1),
+    # fixed cameras: the chains from 0 and 6, plus every motion start
+    (AugmentConfig(sweeps=False), 2 + 2 * 2 + 1 + 1),
+    (AugmentConfig(enabled=False), 2),  # raw transitions only
+])
+def test_motion_frames_are_start_states_towards_the_next_keyframe(config, count):
+    transitions = motion_plan(config)
+    assert len(transitions) == count
+    motion = [t for t in transitions if M_STAGES[t.start] == 3]
+    assert len(motion) == (3 if config.enabled else 0)  # the first transition of each motion chain
+    for t in motion:
+        assert t.view_frame == t.start  # the camera stays where it is
+        np.testing.assert_array_equal(t.view_label, M_CAMERAS[t.start])
+        assert t.next_frame == (6 if t.waypoint == 0 else 9)
+        assert t.waypoint == M_WAYPOINTS[t.start]

@@ -35,6 +35,17 @@ def test_recorded_demo_has_sweeps_and_keyframes(recorded):
     assert len(ep.view_actions) == len(ep.pose_actions) == 3
 
 
+def test_recorded_demo_keeps_frames_of_the_arm_motion(recorded):
+    from ota_skill.agents.augment import keyframe_pairs
+    f = recorded.frames
+    pairs = keyframe_pairs(np.array([x.stage for x in f]), np.array([x.keyframe for x in f]),
+                           np.array([x.waypoint for x in f]))
+    assert all(p.motion for p in pairs)  # every waypoint's motion lasts more than MOTION_EVERY control steps
+    for p in pairs:  # the arm is on its way at the first motion frame
+        assert np.abs(f[p.motion[0]].tcp_pose[:3] - f[p.view].tcp_pose[:3]).max() > 1e-3
+        assert STAGES[f[p.motion[0]].stage] == "motion" and not f[p.motion[0]].keyframe
+
+
 def test_storage_round_trip_and_no_partial_files(recorded, tmp_path):
     store = DemoStore("press_switch", "test", tmp_path)
     path = store.write(recorded)

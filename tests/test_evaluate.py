@@ -1,4 +1,5 @@
-"""The evaluation protocol on policies with known outcomes: scripted success, timeout, execution failure."""
+"""The evaluation protocol on policies with known outcomes: scripted success, timeout, execution failure,
+blocked motions that do not end the episode."""
 
 import math
 
@@ -53,6 +54,15 @@ class OutOfReach(Hold):
         return torch.tensor([[0.5, 0.5, 0.85, 0, 1, 0, 0, 1]])
 
 
+class PressDown(Hold):
+    """Pushes the tool down onto the switch box at every step: the motion is blocked each time."""
+
+    def act(self, obs):
+        pose = self.env.demo_keyframes()[-1].pose.clone()
+        pose[:, 2] = 0.0
+        return torch.cat([pose, torch.ones(1, 1)], -1)
+
+
 @pytest.fixture
 def env(make_env):
     return make_env("press_switch", render_backend="cpu")
@@ -87,3 +97,16 @@ def test_unreachable_target_ends_in_execution_failure(env):
     record = run_episode(env, OutOfReach(env), seed=EVAL_SEED_BASE)
     assert record.end == "execution_failure" and record.length == 1 and record.statuses == ("ik_failed",)
     assert summarise([record])["ef"] == 1.0
+
+
+def test_blocked_motions_are_recorded_and_the_episode_goes_on(env):
+    record = run_episode(env, PressDown(env), seed=EVAL_SEED_BASE)
+    assert record.end == "timeout" and record.length == 10
+    assert set(record.statuses) == {"not_reached"}
+    assert summarise([record])["ef"] == 0.0
+
+
+def test_every_executor_status_has_a_metrics_name():
+    from ota_skill.evaluate import STATUS_NAMES
+    from ota_skill.metrics import EXECUTOR_STATUSES
+    assert tuple(STATUS_NAMES.values()) == EXECUTOR_STATUSES

@@ -1,4 +1,6 @@
-"""The executor: reachable targets are reached within 1 cm / 5 deg; unreachable ones are ik_failed."""
+"""The executor: reachable targets are reached within 1 cm / 5 deg; unreachable ones are ik_failed, targets
+below the table out_of_workspace (both invalid actions that end the episode); a motion blocked by contact is
+not_reached and the episode goes on (unless the env executes strictly)."""
 
 import math
 
@@ -52,6 +54,40 @@ def test_out_of_reach_target_is_ik_failed_and_the_arm_stays(env):
     assert int(info["execution_status"][0]) == Status.IK_FAILED
     assert bool(info["fail"][0]) and bool(term[0])
     assert torch.allclose(env.unwrapped.agent.robot.get_qpos()[:, :7], qpos[:, :7], atol=0.02)
+
+
+def _above_start(env, z: float) -> torch.Tensor:
+    """An act action: the start tool pose moved to height z (press_switch seed 0: the switch box is below)."""
+    pose = env.unwrapped.agent.tcp.pose.raw_pose.clone()
+    pose[:, 2] = z
+    return torch.cat([pose, torch.ones(1, 1)], -1)
+
+
+def test_target_below_the_table_is_out_of_workspace_and_the_arm_stays(env):
+    qpos = env.unwrapped.agent.robot.get_qpos().clone()
+    _, _, term, _, info = env.step({"pose": _above_start(env, -0.01)})
+    assert int(info["execution_status"][0]) == Status.OUT_OF_WORKSPACE
+    assert bool(info["fail"][0]) and bool(term[0])
+    assert torch.allclose(env.unwrapped.agent.robot.get_qpos()[:, :7], qpos[:, :7], atol=0.02)
+
+
+def test_blocked_motion_is_recorded_and_the_episode_goes_on(env):
+    start = env.unwrapped.agent.tcp.pose.raw_pose.clone()
+    _, _, term, _, info = env.step({"pose": _above_start(env, 0.02)})  # into the switch box
+    assert int(info["execution_status"][0]) == Status.NOT_REACHED
+    assert env.unwrapped.agent.tcp.pose.p[0, 2] > 0.05  # stopped on the box
+    assert not bool(info["fail"][0]) and not bool(term[0])
+    _, _, term, _, info = env.step({"pose": torch.cat([start, torch.ones(1, 1)], -1)})  # back up: a second act step
+    assert int(info["execution_status"][0]) == Status.REACHED and not bool(term[0])
+
+
+def test_strict_execution_ends_the_episode_on_a_blocked_motion(make_env):
+    env = make_env("press_switch", render_backend="none", obs_mode="state_dict", camera_set="front",
+                   strict_execution=True)
+    env.reset(seed=0)
+    _, _, term, _, info = env.step({"pose": _above_start(env, 0.02)})
+    assert int(info["execution_status"][0]) == Status.NOT_REACHED
+    assert bool(info["fail"][0]) and bool(term[0])
 
 
 def test_gripper_closes_after_the_arm_arrives(env):

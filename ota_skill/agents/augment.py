@@ -1,9 +1,10 @@
-"""Viewpoint-aware demo augmentation (paper Sec. IV-C, Eq. 3-4; ota_method.md section 7).
+"""Viewpoint-aware demo augmentation (paper Sec. IV-C, Eq. 3-4; ota_method.md sections 7 and 10).
 
 A recorded demo (`ota_skill.demos.record`) has, for each waypoint j, a camera sweep (stage
-`viewpoint`, non-keyframes), the viewpoint keyframe k_v[j] where the camera arrived, and the
-waypoint keyframe k_p[j] after the arm moved. The frame before waypoint j's sweep is
-pre_j = 0 (the initial frame) for j = 0 and k_p[j-1] after.
+`viewpoint`, non-keyframes), the viewpoint keyframe k_v[j] where the camera arrived, the motion
+frames (stage `motion`, every 10 control steps while the arm moved) and the waypoint keyframe
+k_p[j] after the arm moved. The frame before waypoint j's sweep is pre_j = 0 (the initial frame)
+for j = 0 and k_p[j-1] after.
 
 * **Raw transitions T** (paper Eq. 3), one per waypoint: NBV from pre_j, post-NBV view k_v[j],
   NBP acts to waypoint j, next frame k_p[j].
@@ -13,6 +14,9 @@ pre_j = 0 (the initial frame) for j = 0 and k_p[j-1] after.
   k_v[j]. The NBV viewpoint label is the camera of v (the view the move actually reached); the NBP
   action is still waypoint j's pose. (The released code takes its start states outside the camera
   sweeps and only the post-NBV view from them; here the sweep frames also serve as starts.)
+* **Motion starts** (C2FARM's and the released `fill_replay`'s every-10th-frame start states): every
+  motion frame m of waypoint j's motion is a start whose next keyframe is waypoint j, the camera
+  staying where it is (s = v = m), for the active and the fixed cameras alike.
 * **Chains.** As the released `fill_replay` (and C2FARM's), every start continues through all later
   waypoints: (s, v) of waypoint j is followed by the raw transitions of waypoints j+1 .. last, each
   with its own jitter, the last one terminal. So a later waypoint's transition is stored once per
@@ -27,11 +31,10 @@ r_e = E(start view) - E(post-NBV view), r_i = +0.02 when that ROI is non-empty i
 
 The recorder sweeps in 10 deg steps, so every sweep frame here is what the authors' every-10th
 frame of a 1 deg sweep gives (their `demo_augmentation_every_n = 10`): `every_n = 1` matches it.
-The recorder stores no frames while the arm moves, so C2FARM's intermediate-arm start states do
-not exist; for fixed cameras (`sweeps=False`) a sweep frame shows the same scene as pre_j, so the
-starts are the frames pre_j only (their chains hold the raw transitions). With augmentation off,
-one chain from the first frame: the raw transitions T. `plan_transitions` only plans indices and labels (pure);
-`demo_rows` turns a plan into the replay rows of a `Stack`, re-rendering the stored states for
+For fixed cameras (`sweeps=False`) a sweep frame shows the same scene as pre_j, so the starts are the
+frames pre_j (their chains hold the raw transitions) and the motion frames. With augmentation off, one
+chain from the first frame: the raw transitions T. `plan_transitions` only plans indices and labels
+(pure); `demo_rows` turns a plan into the replay rows of a `Stack`, re-rendering the stored states for
 fixed-camera methods.
 """
 
@@ -54,6 +57,8 @@ VIEWPOINT_STAGE = STAGES.index("viewpoint")
 """Stage index of camera-sweep frames and viewpoint keyframes."""
 WAYPOINT_STAGE = STAGES.index("waypoint")
 """Stage index of the frames recorded after a waypoint was executed."""
+MOTION_STAGE = STAGES.index("motion")
+"""Stage index of the frames recorded while the arm moved to a waypoint."""
 
 
 @dataclass(frozen=True)
@@ -80,13 +85,15 @@ class AugmentConfig:
 
 @dataclass(frozen=True)
 class KeyframePair:
-    """One waypoint's frames: pre (before its sweep), the sweep frames, k_v (camera arrived), k_p (arm moved)."""
+    """One waypoint's frames: pre (before its sweep), the sweep frames, k_v (camera arrived), the motion
+    frames (the arm on its way), k_p (arm moved)."""
 
     waypoint: int
     pre: int
     sweep: tuple[int, ...]
     view: int
     pose: int
+    motion: tuple[int, ...] = ()
 
 
 @dataclass(frozen=True)
@@ -129,7 +136,10 @@ def keyframe_pairs(stages: np.ndarray, keyframes: np.ndarray, waypoints: np.ndar
             raise ValueError(f"waypoint {j}: expected one viewpoint keyframe then one waypoint keyframe after "
                              f"frame {pre}, got {view} and {pose}")
         sweep = tuple(int(f) for f in mine if stages[f] == VIEWPOINT_STAGE and not keyframes[f])
-        pairs.append(KeyframePair(j, pre, sweep, view[0], pose[0]))
+        motion = tuple(int(f) for f in mine if stages[f] == MOTION_STAGE)
+        if any(not view[0] < f < pose[0] for f in motion):
+            raise ValueError(f"waypoint {j}: motion frames {motion} lie outside ({view[0]}, {pose[0]})")
+        pairs.append(KeyframePair(j, pre, sweep, view[0], pose[0], motion))
         pre = pose[0]
     return pairs
 
@@ -143,12 +153,13 @@ def plan_frames(pairs: list[KeyframePair], config: AugmentConfig) -> list[list[t
     for j, p in enumerate(pairs):
         if not config.sweeps:
             chains.append(raw[j:])
-            continue
-        candidates = (p.pre, *p.sweep, p.view)
-        starts = [s for s in candidates if s == p.pre or s % config.every_n == 0]
-        for s in starts:
-            views = [v for v in p.sweep if v > s and v % config.every_n == 0]
-            chains.extend([(p.waypoint, s, v), *raw[j + 1:]] for v in (*views, p.view))
+        else:
+            candidates = (p.pre, *p.sweep, p.view)
+            starts = [s for s in candidates if s == p.pre or s % config.every_n == 0]
+            for s in starts:
+                views = [v for v in p.sweep if v > s and v % config.every_n == 0]
+                chains.extend([(p.waypoint, s, v), *raw[j + 1:]] for v in (*views, p.view))
+        chains.extend([(p.waypoint, m, m), *raw[j + 1:]] for m in p.motion)
     return chains
 
 

@@ -3,8 +3,8 @@
 One layer scores a translation Q-map (N, S, S, S) and K discrete heads packed in one vector (N, sum(bins)):
 three 72-bin rotation axes and 2 gripper states for NBP, theta and relative-phi bins for NBV. As the
 released `QAttentionAgent.update`: the double-DQN next value is the target net's Q at the online net's
-argmax, averaged over the translation and the K heads; the 1-step target r + gamma (1 - terminal) v' is
-clamped at 0; the TD error is the Huber loss of each chosen Q against that one target, averaged over the
+argmax, averaged over the translation and the K heads; the target r + gamma (1 - terminal) v' is
+clamped at 0 (1-step as released; m-step rows, `returns`, bootstrap with gamma^m); the TD error is the Huber loss of each chosen Q against that one target, averaged over the
 1 + K columns; an L1 penalty on every Q value is added; the loss is weighted by the PER importance
 weights; the priority is sqrt(mean Huber delta), normalised by its batch maximum.
 """
@@ -70,9 +70,14 @@ def double_q_next_value(q_map_online: torch.Tensor, head_online: torch.Tensor, q
 
 
 def bellman_target(reward: torch.Tensor, terminal: torch.Tensor, next_value: torch.Tensor,
-                   gamma: float) -> torch.Tensor:
-    """1-step target (N,): r + gamma * (1 - terminal) * v', clamped at 0 as the released code."""
-    target = reward + gamma * (1.0 - terminal.float()) * next_value
+                   gamma: float, steps: torch.Tensor | int = 1) -> torch.Tensor:
+    """m-step target (N,): R + gamma^m * (1 - terminal) * v', clamped at 0 as the released code.
+
+    R is the discounted reward sum of the m (`steps`, per sample) transitions (`returns.n_step_rows`);
+    m = 1 is the released 1-step target.
+    """
+    discount = gamma ** torch.as_tensor(steps, dtype=reward.dtype, device=reward.device)
+    target = reward + discount * (1.0 - terminal.float()) * next_value
     return target.clamp(min=0.0)
 
 

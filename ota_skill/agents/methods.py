@@ -77,6 +77,8 @@ class MethodConfig:
     """Soft target update rate per update [-] (released 0.0025)."""
     gamma: float
     """Discount per transition [-] (released 0.99)."""
+    n_step: int
+    """TD horizon: rewards summed before the bootstrap (`ota_skill.agents.returns`) [transitions] (released 1)."""
     l1_lambda: float
     """Weight of the L1 penalty on Q values [-] (released 1.0)."""
     reward_scale: float
@@ -126,6 +128,8 @@ class MethodConfig:
             raise ValueError(f"{self.name}: loss must be one of {LOSSES}, got {self.loss!r}")
         if self.viewpoint_grid not in GRIDS:
             raise ValueError(f"{self.name}: unknown viewpoint grid {self.viewpoint_grid!r} ({sorted(GRIDS)})")
+        if self.n_step < 1:
+            raise ValueError(f"{self.name}: n_step must be >= 1, got {self.n_step}")
         if self.demos < 0 or self.updates < 0 or self.batch_size < 1 or self.replay_capacity < 1:
             raise ValueError(f"{self.name}: demos/updates must be >= 0, batch_size/replay_capacity >= 1")
         if not self.online and self.demos == 0:

@@ -3,7 +3,7 @@
 A `QAttentionLayer` holds an online and a target `QAttentionNet`, acts greedily over a 16^3 voxel
 Q-map plus K discrete heads, and learns by 1-step double DQN from prioritised replay (`losses`):
 Adam (lr 5e-4, weight decay 1e-6), gradient clipping by value (0.01), a soft target update every step
-(tau 0.0025), gamma 0.99, L1 Q regulariser (1.0). Rewards: the stored task reward times 0.01 plus the
+(tau 0.0025), gamma 0.99, L1 Q regulariser (1.0); rows may hold m-step returns (`returns`). Rewards: the stored task reward times 0.01 plus the
 layer's auxiliary reward, unscaled, as the released code. `LayerAgent` wraps a layer in the `Agent`
 interface for the NBV and NBP agents; `aligned_inputs` is their shared preprocessing.
 """
@@ -26,6 +26,7 @@ from ota_skill.agents.base import Agent
 from ota_skill.agents.discretise import normalise_quaternion
 from ota_skill.agents.network import QAttentionNet
 from ota_skill.agents.replay import ReplayElement
+from ota_skill.agents.returns import RETURN_STEPS
 from ota_skill.files import atomic_path
 from ota_skill.vision.alignment import align_points, align_pose
 from ota_skill.vision.voxels import VOXEL_CHANNELS, VOXEL_SIZE, voxelize
@@ -130,19 +131,26 @@ class QAttentionLayer:
             return batch[key].to(self.device, dtype, non_blocking=True)
 
         voxels, proprio = get(f"{n}_voxels"), get(f"{n}_proprio")
-        next_voxels, next_proprio = get(f"{n}_next_voxels"), get(f"{n}_next_proprio")
         index, bins = get(f"{n}_voxel_index", torch.long), get(f"{n}_head_bins", torch.long)
         reward = c.reward_scale * get("reward") + get(f"{n}_aux_reward")
         terminal = get("terminal")
+        steps = get(RETURN_STEPS.name) if RETURN_STEPS.name in batch else torch.ones_like(reward)
         weights = get("weights") if "weights" in batch else torch.ones_like(reward)
 
         q_map, head_q = self.online(voxels, proprio)
         with torch.no_grad():
-            q_next_online, head_next_online = self.online(next_voxels, next_proprio)
-            q_next_target, head_next_target = self.target(next_voxels, next_proprio)
-            next_value = losses.double_q_next_value(q_next_online, head_next_online, q_next_target,
-                                                    head_next_target, c.head_bins)
-            target = losses.bellman_target(reward, terminal, next_value, c.gamma)
+            # Terminal rows do not bootstrap: their next states are not evaluated.
+            boot = terminal < 0.5
+            next_value = torch.zeros_like(reward)
+            if boot.any():
+                rows = boot.to(batch[f"{n}_next_voxels"].device)
+                next_voxels = batch[f"{n}_next_voxels"][rows].to(self.device, torch.float32)
+                next_proprio = batch[f"{n}_next_proprio"][rows].to(self.device, torch.float32)
+                q_next_online, head_next_online = self.online(next_voxels, next_proprio)
+                q_next_target, head_next_target = self.target(next_voxels, next_proprio)
+                next_value[boot] = losses.double_q_next_value(q_next_online, head_next_online, q_next_target,
+                                                              head_next_target, c.head_bins)
+            target = losses.bellman_target(reward, terminal, next_value, c.gamma, steps)
         errors = losses.td_errors(losses.chosen_q(q_map, head_q, index, bins, c.head_bins), target)
         delta = errors.mean(-1)
         qreg = losses.l1_q_regulariser(q_map, head_q, c.l1_lambda)

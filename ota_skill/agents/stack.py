@@ -29,6 +29,7 @@ from ota_skill.agents.nbp import NBPAgent, NBPConfig
 from ota_skill.agents.nbv import NBVAgent, NBVConfig
 from ota_skill.files import atomic_path
 from ota_skill.agents.qattention import TASK_REWARD, LayerAgent, QAttentionConfig, aligned_inputs
+from ota_skill.agents.returns import RETURN_STEPS, n_step_rows
 from ota_skill.sim.active_env import ActiveCameraEnv, Phase
 from ota_skill.sim.viewpoints import GRIDS
 from ota_skill.vision.pointcloud import obs_point_cloud
@@ -223,8 +224,15 @@ class Stack(Agent):
 
     # -- learning -----------------------------------------------------------------------------------
     def replay_elements(self):
-        """Declared replay fields of both layers plus the shared task reward."""
-        return [*self.nbv.layer.replay_elements(), *self.nbp.layer.replay_elements(), TASK_REWARD]
+        """Declared replay fields of both layers plus the shared task reward and return length."""
+        return [*self.nbv.layer.replay_elements(), *self.nbp.layer.replay_elements(), TASK_REWARD, RETURN_STEPS]
+
+    def n_step_rows(self, rows: Mapping[str, torch.Tensor], terminal: torch.Tensor, timeout: torch.Tensor):
+        """Rows of whole chains (a demo's, or one online episode) with the method's `n_step` returns."""
+        layers = (self.nbv.layer_config.name, self.nbp.layer_config.name)
+        rewards = [TASK_REWARD.name, *(f"{n}_aux_reward" for n in layers)]
+        nexts = [f"{n}_next_{part}" for n in layers for part in ("voxels", "proprio")]
+        return n_step_rows(rows, terminal, timeout, self.config.n_step, self.config.gamma, rewards, nexts)
 
     @staticmethod
     def bc_update(agent: LayerAgent, batch: Mapping[str, torch.Tensor]) -> dict[str, float]:

@@ -3,8 +3,11 @@
 For each waypoint of the task (``demo_keyframes``): a **viewpoint stage** sweeps the
 active camera from where it is to the waypoint's demo viewpoint in steps of at most
 ``sweep_step`` on each angle, recording a frame at each step (the last is a real observe
-step: a keyframe); then a **waypoint stage** executes the waypoint (a real act step) and
-records the frame after it (a keyframe). Frame 0 is the initial observation.
+step: a keyframe); then a **waypoint stage** executes the waypoint (a real act step),
+recording a ``motion`` frame every ``motion_every`` control steps while the arm (and then the
+gripper) moves, and the frame after it (a keyframe). Frame 0 is the initial observation.
+Motion frames are the start states of C2F-ARM's and the released ``fill_replay``'s demo
+augmentation (every 10th frame of an RLBench demo, which records one per 50 ms step).
 """
 
 from __future__ import annotations
@@ -17,10 +20,13 @@ import torch
 
 from ota_skill.sim import ActiveCameraEnv
 
-STAGES = ("initial", "viewpoint", "waypoint")
+STAGES = ("initial", "viewpoint", "waypoint", "motion")
 """Stage label of a frame, stored as its index."""
 SWEEP_STEP = math.radians(10.0)
 """Largest camera move between recorded sweep frames (rad); the authors sweep 1 deg and use every 10th frame."""
+MOTION_EVERY = 10
+"""Control steps between motion frames: at ManiSkill's 20 Hz control, every 0.5 s, as the released every 10th
+frame of an RLBench demo (one frame per 50 ms simulation step)."""
 
 
 @dataclass
@@ -75,7 +81,8 @@ def sweep(start: torch.Tensor, goal: torch.Tensor, step: float = SWEEP_STEP) -> 
     return [start + (goal - start) * (k / n) for k in range(1, n)]
 
 
-def record_episode(env, task: str, seed: int, sweep_step: float = SWEEP_STEP) -> DemoEpisode:
+def record_episode(env, task: str, seed: int, sweep_step: float = SWEEP_STEP,
+                   motion_every: int = MOTION_EVERY) -> DemoEpisode:
     """Run the task's scripted demo on a fresh seeded episode (num_envs = 1) and record it."""
     base: ActiveCameraEnv = env.unwrapped
     if base.num_envs != 1 or not base.observe_enabled:
@@ -93,7 +100,7 @@ def record_episode(env, task: str, seed: int, sweep_step: float = SWEEP_STEP) ->
         obs, *_ = env.step({"view": kf.view})
         episode.frames.append(_frame(base, obs, "viewpoint", True, i))
         action = torch.cat([kf.pose, kf.gripper_open[:, None]], dim=-1)
-        obs, _, terminated, truncated, info = env.step({"pose": action})
+        obs, _, terminated, truncated, info = _act_recording_motion(env, action, episode.frames, i, motion_every)
         episode.frames.append(_frame(base, obs, "waypoint", True, i))
         episode.view_actions.append(kf.view[0].cpu().numpy())
         episode.pose_actions.append(action[0].cpu().numpy())
@@ -108,3 +115,21 @@ def record_episode(env, task: str, seed: int, sweep_step: float = SWEEP_STEP) ->
     if not episode.success and not episode.failure:
         episode.failure = "success condition not met after the last waypoint"
     return episode
+
+
+def _act_recording_motion(env, action: torch.Tensor, frames: list[Frame], waypoint: int, every: int):
+    """One act step that appends a `motion` frame to `frames` every `every` control steps of the motion."""
+    base: ActiveCameraEnv = env.unwrapped
+    steps = 0
+
+    def keep() -> None:
+        nonlocal steps
+        steps += 1
+        if steps % every == 0:
+            frames.append(_frame(base, base.get_obs(), "motion", False, waypoint))
+
+    base.on_control_step = keep
+    try:
+        return env.step({"pose": action})
+    finally:
+        base.on_control_step = None

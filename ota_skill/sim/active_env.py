@@ -7,7 +7,11 @@ One step of the paper (Sec. III) is two environment phases:
   back. The arm does not move, the reward is 0 and the episode cannot end.
 * **act** - the action is a gripper target ``[x, y, z, qw, qx, qy, qz, gripper_open]`` in the
   world frame; :class:`~ota_skill.sim.executor.Executor` drives the arm there, then the task
-  reward (1 on success), the execution status and the termination come back.
+  reward (1 on success), the execution status and the termination come back. As in the released
+  stack, only an invalid action (no IK solution, a target below the table) is an execution failure
+  (``info["fail"]``) and ends the episode; a motion blocked by contact is recorded
+  (``execution_status`` ``NOT_REACHED``) and the episode goes on. ``strict_execution=True`` makes
+  ``NOT_REACHED`` a failure too.
 
 Fixed-camera methods use a camera set without ``active``: observe is skipped and every step
 is an act step. An episode has at most ``MAX_STEPS`` act steps. Every tensor carries the
@@ -21,6 +25,7 @@ mount and the task's objects once; ``_initialize_episode`` re-poses them each ep
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import dataclass
 from enum import IntEnum
 
@@ -35,7 +40,7 @@ from mani_skill.utils.scene_builder.table import TableSceneBuilder
 from mani_skill.utils.structs.pose import Pose
 
 from . import cameras
-from .executor import Executor, ExecutorConfig, Status
+from .executor import Executor, ExecutorConfig, Status, is_invalid
 from .robot import PandaOTA
 from .viewpoints import GRIDS, ViewpointGrid
 
@@ -79,9 +84,11 @@ class ActiveCameraEnv(BaseEnv):
     """Std of the Gaussian noise added to the arm joints of ``REST_QPOS`` at reset (rad)."""
 
     def __init__(self, *args, camera_set: str = "active", viewpoint_grid: str | ViewpointGrid = "paper",
-                 executor: ExecutorConfig = ExecutorConfig(), robot_uids: str = "panda_ota",
-                 obs_mode: str = "rgb+depth+segmentation", control_mode: str = "pd_joint_pos", **kwargs):
+                 executor: ExecutorConfig = ExecutorConfig(), strict_execution: bool = False,
+                 robot_uids: str = "panda_ota", obs_mode: str = "rgb+depth+segmentation",
+                 control_mode: str = "pd_joint_pos", **kwargs):
         self.camera_names = cameras.parse_camera_set(camera_set)
+        self.strict_execution = strict_execution
         self.camera_set = camera_set
         if isinstance(viewpoint_grid, str):
             if viewpoint_grid not in GRIDS:
@@ -91,6 +98,8 @@ class ActiveCameraEnv(BaseEnv):
         self.observe_enabled = "active" in self.camera_names
         self._executor_config = executor
         self._executor: Executor | None = None
+        self.on_control_step: Callable[[], None] | None = None
+        """Called after every control step of an act phase (None: nothing)."""
         self.phase = Phase.OBSERVE if self.observe_enabled else Phase.ACT
         if control_mode != "pd_joint_pos":
             raise ValueError(f"the executor drives pd_joint_pos; control_mode={control_mode!r} is not supported")
@@ -185,9 +194,12 @@ class ActiveCameraEnv(BaseEnv):
             self.scene._gpu_fetch_all()
 
     def drive(self, q_arm: torch.Tensor) -> None:
-        """One control step towards arm joint targets (N, 7), the gripper held at its command."""
+        """One control step towards arm joint targets (N, 7), the gripper held at its command; then
+        `on_control_step`, when set (the demo recorder keeps frames of the arm's motion through it)."""
         grip = torch.where(self.gripper_open, 1.0, -1.0).to(q_arm)[:, None]
         self._step_action(torch.cat([q_arm, grip], dim=-1))
+        if self.on_control_step is not None:
+            self.on_control_step()
 
     @property
     def executor(self) -> Executor:
@@ -268,10 +280,13 @@ class ActiveCameraEnv(BaseEnv):
 
     # -- info, reward, observation --------------------------------------------------------------
     def get_info(self) -> dict:
-        """The task's evaluation plus phase, execution status and whether the last act step interacted."""
+        """The task's evaluation plus phase, execution status, failure and whether the last act step interacted.
+
+        ``fail``: the last act step was an invalid action (with ``strict_execution``: any status but reached).
+        """
         info = super().get_info()
         info["execution_status"] = self.last_status.clone()
-        info["fail"] = self.last_status != Status.REACHED
+        info["fail"] = (self.last_status != Status.REACHED) if self.strict_execution else is_invalid(self.last_status)
         info["interacted"] = self.interacted.clone()
         info["phase"] = torch.full((self.num_envs,), int(self.phase), device=self.device)
         return info

@@ -1,15 +1,17 @@
 """The act phase's executor: a gripper target pose -> a joint path -> control steps.
 
-RLBench's ``EndEffectorPoseViaPlanning`` (collision checking off, as the paper) plans a path
-and reports planning failures as invalid actions. Here a target is first solved by inverse
-kinematics (Pinocchio on the CPU, batched damped least squares on the GPU); unreachable
-targets come back ``IK_FAILED`` without moving the arm. A reachable one is followed along
-the straight Cartesian line from the current tool pose (sub-targets solved by IK, each
+RLBench's ``EndEffectorPoseViaPlanning`` (collision checking off, as the paper and the released
+stack) raises an invalid action when the target lies outside the workspace or no path is found,
+and otherwise runs the path whatever it meets. Here a target below the table top comes back
+``OUT_OF_WORKSPACE`` and a target without an inverse-kinematics solution (Pinocchio on the CPU,
+batched damped least squares on the GPU) ``IK_FAILED``, both without moving the arm: the
+**invalid** statuses (`INVALID`), the paper's execution failures (EF). A valid target is followed
+along the straight Cartesian line from the current tool pose (sub-targets solved by IK, each
 seeded by the previous one; joint-space interpolation where a sub-target has no solution),
-densified so no joint moves more than ``max_joint_step`` per control step, then held to let
-the PD controller settle. The gripper acts after the arm has arrived. A target the tool did
-not reach within the tolerance (blocked by contact, or out of steps) is ``NOT_REACHED``.
-Both failure statuses are the paper's execution failures (EF).
+densified so no joint moves more than ``max_joint_step`` per control step, then held to let the
+PD controller settle. The gripper acts after the arm has arrived. A valid target the tool did not
+reach within the tolerance (the motion was blocked by contact, or ran out of steps) is
+``NOT_REACHED``: recorded, but not a failure (the env's strict mode makes it one).
 """
 
 from __future__ import annotations
@@ -48,6 +50,16 @@ class Status(IntEnum):
     REACHED = 0
     IK_FAILED = 1
     NOT_REACHED = 2
+    OUT_OF_WORKSPACE = 3
+
+
+INVALID = (Status.IK_FAILED, Status.OUT_OF_WORKSPACE)
+"""Statuses of an invalid action (RLBench's ``InvalidActionError``): the arm did not move; the episode ends."""
+
+
+def is_invalid(status: torch.Tensor) -> torch.Tensor:
+    """Whether each status code (N,) is an invalid action (`INVALID`)."""
+    return (status == Status.IK_FAILED) | (status == Status.OUT_OF_WORKSPACE)
 
 
 @dataclass(frozen=True)
@@ -72,6 +84,8 @@ class ExecutorConfig:
     """Tool rotation error under which a target counts as reached (rad)."""
     ik_iterations: int = 100
     """Iterations of the IK solver per target."""
+    min_height: float = 0.0
+    """Lowest valid tool target (m, world z): the table top. RLBench's workspace starts at the table surface."""
 
 
 def rotation_error(q1: torch.Tensor, q2: torch.Tensor) -> torch.Tensor:
@@ -209,10 +223,15 @@ class Executor:
 
     # -- execution ----------------------------------------------------------------------------
     def execute(self, target: Pose, gripper_open: torch.Tensor) -> torch.Tensor:
-        """Move every env's tool to its target, then set its gripper; returns Status codes (N,)."""
+        """Move every env's tool to its target, then set its gripper; returns Status codes (N,).
+
+        Targets below `min_height` are not planned (the arm and gripper stay, as for an IK failure).
+        """
         env, cfg = self.env, self.cfg
         q_start = self.robot.get_qpos()[:, :ARM_DOF]
+        inside = target.p[:, 2] >= cfg.min_height
         path, ok = self.plan(target)
+        ok &= inside
         path = torch.where(ok[:, None, None], path, q_start[:, None])
         budget = cfg.max_control_steps - cfg.settle_steps - cfg.gripper_steps
         path = path[:, :budget]
@@ -232,6 +251,7 @@ class Executor:
         status = torch.full_like(ok, Status.REACHED, dtype=torch.int32)
         status[~reached] = Status.NOT_REACHED
         status[~ok] = Status.IK_FAILED
+        status[~inside] = Status.OUT_OF_WORKSPACE
         return status
 
     def _reached(self, target: Pose) -> torch.Tensor:
