@@ -4,7 +4,9 @@ Run: python3 benchmarks/learning_curve.py [--task press_switch] [--method ours] 
      [--episodes 10]
 Trains with the `quick` settings (width 8, batch 8, 4x learning rates, its replay and demo sampling) but `--updates`
 updates, and after every `--every` updates scores the greedy layers on the keyframe actions of
-held-out demo seeds (`train.keyframe_accuracy`, seeds 30-39 by default: the demos are 0-29) and,
+held-out demo seeds (`train.keyframe_accuracy`, seeds 30-39 by default: the demos are 0-29; each score also
+for the final waypoint and the others apart, `<layer>/final/...` and `<layer>/other/...`, so a curve shows
+where value stops) and,
 with `--episodes N`, runs N episodes of the benchmark's evaluation protocol (its seed-0 env seeds):
 success rate, episode length and the execution-failure / timeout shares.
 Prints one JSON line per checkpoint and writes them to <run-dir>.curve.json. This is the

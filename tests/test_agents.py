@@ -150,6 +150,21 @@ def test_rotation_bins_match_released_convention():
     assert torch.equal(quaternion_to_discrete_euler(discrete_euler_to_quaternion(wrapped)), wrapped)
 
 
+def test_gimbal_locked_rotations_get_one_label_as_scipy():
+    # horizontal grasps (pitch -90 or +90 deg) at several yaws, in float32 with the noise of the pipeline
+    gen = torch.Generator().manual_seed(5)
+    for pitch in (-90.0, 90.0):
+        for yaw in (-170.0, -40.0, 0.0, 25.0, 130.0):
+            r = Rotation.from_euler("xyz", [0.0, pitch, yaw], degrees=True)
+            quat = torch.tensor(r.as_quat()[[3, 0, 1, 2]], dtype=torch.float32)[None]
+            noisy = quat + 1e-7 * torch.randn(8, 4, generator=gen)
+            bins = quaternion_to_discrete_euler(noisy)
+            assert (bins == bins[0]).all(), f"pitch {pitch} yaw {yaw}: one rotation, labels {bins.tolist()}"
+            expected = np.round((r.as_euler("xyz", degrees=True) + 180) / 5).astype(int) % 72  # scipy: z = 0
+            assert bins[0].tolist() == expected.tolist() and bins[0, 2] == 36
+            assert torch.equal(quaternion_to_discrete_euler(discrete_euler_to_quaternion(bins[:1])), bins[:1])
+
+
 def test_viewpoint_bins_are_relative_and_clipped():
     current = torch.tensor([math.radians(100.0)])
     bins = viewpoint_to_bins(torch.tensor([[math.radians(20.0), math.radians(-40.0)]]), current, PAPER_GRID)

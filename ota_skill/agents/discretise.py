@@ -3,7 +3,9 @@
 Rotations: Euler angles in the released code's convention (scipy's lowercase 'xyz', extrinsic x then
 y then z, which is rotation_conversions' intrinsic 'ZYX' with the angles reversed), each shifted by
 +180 deg and binned at `ROTATION_RESOLUTION_DEG` (72 bins; bin 72 wraps to 0); quaternions are
-wxyz (SAPIEN) and sign-normalised to w >= 0. Positions: voxel index in given (N, 6) bounds.
+wxyz (SAPIEN) and sign-normalised to w >= 0. At gimbal lock (pitch y = +-90 deg, e.g. a horizontal
+grasp) x and z are not separately defined: as scipy, z is set to 0 and x carries the whole rotation
+about the locked axis (`GIMBAL_LOCK_TOLERANCE`), so one rotation always gets one label. Positions: voxel index in given (N, 6) bounds.
 Viewpoints: theta is binned absolutely on a `ViewpointGrid`; phi is binned RELATIVE to the current
 camera azimuth (the authors' aligned NBV: world phi goal = current phi + local phi), clipped to the grid.
 """
@@ -23,6 +25,9 @@ from ota_skill.vision.voxels import point_to_voxel_index, voxel_centre
 
 ROTATION_RESOLUTION_DEG = 5.0
 """Euler-angle bin width (deg) of the NBP rotation heads (`rotation_resolution`)."""
+GIMBAL_LOCK_TOLERANCE = 1e-4
+"""|cos(pitch)| under which a rotation counts as gimbal-locked (z = 0). scipy's own test is 1e-7 rad; this
+one is wider (0.006 deg) so that float32 noise never splits one horizontal grasp between x and z."""
 GRIPPER_STATES = 2
 """Gripper head classes: bin 0 = closed, bin 1 = open (the action's gripper_open value)."""
 
@@ -39,9 +44,16 @@ def normalise_quaternion(quat: torch.Tensor) -> torch.Tensor:
 
 
 def quaternion_to_euler(quat: torch.Tensor) -> torch.Tensor:
-    """wxyz quaternions (N, 4) -> extrinsic 'xyz' Euler angles (N, 3) in radians, each in [-pi, pi]."""
+    """wxyz quaternions (N, 4) -> extrinsic 'xyz' Euler angles (N, 3) in radians, each in [-pi, pi]
+    (at gimbal lock z = 0, see the module docstring)."""
     matrix = quaternion_to_matrix(normalise_quaternion(quat.double()))
-    return matrix_to_euler_angles(matrix, "ZYX").flip(-1)
+    euler = matrix_to_euler_angles(matrix, "ZYX").flip(-1)
+    # R = Rz(z) Ry(y) Rx(x); with z = 0, R = Ry(y) Rx(x), whose middle row is (0, cos x, -sin x).
+    locked = (1.0 - matrix[:, 2, 0].abs()) < GIMBAL_LOCK_TOLERANCE**2 / 2
+    x_locked = torch.atan2(-matrix[:, 1, 2], matrix[:, 1, 1])
+    euler[:, 0] = torch.where(locked, x_locked, euler[:, 0])
+    euler[:, 2] = torch.where(locked, torch.zeros_like(euler[:, 2]), euler[:, 2])
+    return euler
 
 
 def euler_to_quaternion(euler: torch.Tensor) -> torch.Tensor:
