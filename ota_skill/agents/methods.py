@@ -21,14 +21,15 @@ from __future__ import annotations
 
 import json
 from dataclasses import asdict, dataclass, fields, replace
+from importlib import resources
 from pathlib import Path
 
 from ota_skill.names import ABLATION_COMPONENTS, ABLATIONS, DEMO_VARIANTS
 from ota_skill.sim.cameras import parse_camera_set
 from ota_skill.sim.viewpoints import GRIDS
 
-BASELINES_DIR = Path(__file__).resolve().parents[2] / "baselines"
-"""Where the method JSON files live (the repository's `baselines/`)."""
+BASELINES_DIR = resources.files("ota_skill") / "baselines"
+"""Where the method JSONs live: package data in `ota_skill/baselines/` (the repository's `baselines/` links there)."""
 LOSSES = ("td", "bc")
 """Training losses: `td` = double-DQN from prioritised replay; `bc` = supervised cross-entropy on demos."""
 

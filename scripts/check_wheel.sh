@@ -1,0 +1,41 @@
+#!/usr/bin/env bash
+# CI: the package as a user gets it. Builds the wheel, installs it (not editable) into a fresh venv
+# that reuses the installed dependencies, and from outside the checkout trains the smoke profile.
+#   fails if the wheel lacks anything read at run time (method JSONs) or imports code from the checkout
+# Usage: bash scripts/check_wheel.sh       (after scripts/setup.sh; about a minute on 2 cores)
+set -euo pipefail
+cd "$(dirname "$0")/.."
+
+PY=${PYTHON:-python3}
+WORK=$(mktemp -d "${TMPDIR:-/tmp}/ota_wheel.XXXXXX")
+trap 'rm -rf "$WORK"' EXIT
+
+# build from a copy of what the wheel is made of, so no build/ or *.egg-info lands in the checkout
+mkdir -p "$WORK/src"
+cp pyproject.toml README.md "$WORK/src/"
+cp -r ota_skill "$WORK/src/"
+find "$WORK/src" -name __pycache__ -prune -exec rm -rf {} +
+$PY -m pip wheel -q --no-deps --no-build-isolation -w "$WORK/dist" "$WORK/src"
+
+# --without-pip: no ensurepip needed (Debian's python3 lacks it without python3-venv); this pip installs
+$PY -m venv --system-site-packages --without-pip "$WORK/venv"
+$PY -m pip --python "$WORK/venv/bin/python" install -q --no-deps "$WORK"/dist/ota_skill-*.whl
+
+cd "$WORK"   # nothing of the checkout on sys.path
+"$WORK/venv/bin/python" - "$WORK/venv" <<'EOF'
+import sys
+from pathlib import Path
+
+import ota_skill
+from ota_skill.agents.methods import BASELINES_DIR
+
+venv = Path(sys.argv[1]).resolve()
+assert venv in Path(ota_skill.__file__).resolve().parents, f"ota_skill imported from {ota_skill.__file__}, not the wheel"
+assert (BASELINES_DIR / "ours.json").is_file(), f"the wheel holds no method configs under {BASELINES_DIR}"
+print(f"check_wheel: ota_skill {ota_skill.__version__} from {Path(ota_skill.__file__).parent}")
+EOF
+start=$(date +%s)
+OTA_DEMO_DIR="$WORK/demos" "$WORK/venv/bin/python" -m ota_skill.train --task press_switch --method ours \
+  --profile smoke --run-dir "$WORK/run" --demo-dir "$WORK/demos"
+test -f "$WORK/run/checkpoint.safetensors"
+echo "check_wheel: smoke training from the wheel took $(( $(date +%s) - start )) s"
