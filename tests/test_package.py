@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import os
 import shutil
 import subprocess
 import sys
@@ -42,3 +43,54 @@ def test_a_users_own_method_folder(tmp_path):
     mine, small = load_method("mine", root=tmp_path), load_method("mine_small", root=str(tmp_path))
     assert (mine.name, mine.width, small.name, small.width) == ("mine", 32, "mine_small", 16)
     assert small.description == "my variant"
+
+
+def _python(code: str, cwd: Path) -> subprocess.CompletedProcess:
+    """Run code in a fresh interpreter that finds this checkout's ota_skill (and has imported nothing)."""
+    env = {**os.environ, "PYTHONPATH": str(REPO)}
+    return subprocess.run([sys.executable, "-W", "always", "-c", code], cwd=cwd, env=env, capture_output=True,
+                          text=True, timeout=300)
+
+
+_SAME_BUT_ENTRY = """
+import dataclasses
+def same(spec):
+    return dataclasses.replace(spec, entry_point=None, vector_entry_point=None,
+                               additional_wrappers=tuple(spec.additional_wrappers))
+"""
+
+
+def test_import_ota_skill_registers_every_id_cheaply_as_maniskill_would(tmp_path):
+    code = _SAME_BUT_ENTRY + """
+import sys, gymnasium, ota_skill
+from ota_skill.registration import ENV_IDS, is_placeholder
+placeholders = {i: gymnasium.spec(i) for i in ENV_IDS.values()}
+assert all(is_placeholder(s) for s in placeholders.values())
+heavy = [m for m in ("mani_skill", "sapien", "torch") if m in sys.modules]
+assert not heavy, f"import ota_skill loaded {heavy}"
+import ota_skill.tasks as tasks
+assert ENV_IDS == tasks.TASK_IDS, (ENV_IDS, tasks.TASK_IDS)
+for i, placeholder in placeholders.items():
+    real = gymnasium.spec(i)
+    assert not is_placeholder(real) and same(real) == same(placeholder), (real, placeholder)
+print("ok")
+"""
+    proc = _python(code, tmp_path)
+    assert proc.returncode == 0 and proc.stdout.strip() == "ok", proc.stderr
+    assert "Overriding environment" not in proc.stderr
+
+
+def test_gymnasium_make_with_the_module_prefix_in_a_fresh_process(tmp_path):
+    code = _SAME_BUT_ENTRY + """
+import gymnasium
+env = gymnasium.make("ota_skill:OTA-PressSwitch-v1", render_backend="cpu", obs_mode="state_dict")
+obs, _ = env.reset(seed=0)
+import ota_skill.tasks as tasks
+again = gymnasium.make("OTA-PressSwitch-v1", render_backend="cpu", obs_mode="state_dict")
+assert type(env.unwrapped) is type(again.unwrapped) is tasks.env_class("press_switch")
+assert str(env) == str(again) and same(env.unwrapped.spec) == same(again.unwrapped.spec), (env, again)
+print(tuple(obs["extra"]["tcp_pose"].shape))
+"""
+    proc = _python(code, tmp_path)
+    assert proc.returncode == 0 and proc.stdout.strip().endswith("(1, 7)"), proc.stderr
+    assert "Overriding environment" not in proc.stderr

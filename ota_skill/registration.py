@@ -1,0 +1,96 @@
+"""The eight task ids in gymnasium's registry from ``import ota_skill``, without importing ManiSkill.
+
+ManiSkill registers an id when the module of its env class is imported (``register_env``), and our
+task modules pull in ManiSkill, SAPIEN and torch (seconds). So that ``import ota_skill`` stays cheap and
+still makes ``gymnasium.make("OTA-PressSwitch-v1")`` work, as ``gymnasium.make("ota_skill:OTA-PressSwitch-v1")``
+does in a fresh process, `register_placeholders` first registers each id with ManiSkill's spec (time
+limit, ManiSkill's ``TimeLimitWrapper``, no env checker) and an entry point that imports
+``ota_skill.tasks`` and hands over to ManiSkill's ``make``. The first import of ``ota_skill.tasks``
+(through that entry point or any other way) withdraws the placeholders before its first task module
+registers, so ManiSkill's own specs replace them without gymnasium's "Overriding environment" warning.
+"""
+
+from __future__ import annotations
+
+import importlib.abc
+import sys
+from functools import partial
+
+import gymnasium as gym
+from gymnasium.envs.registration import WrapperSpec
+
+from ota_skill.metrics import MAX_STEPS
+from ota_skill.names import TASKS
+
+TASKS_MODULE = "ota_skill.tasks"
+"""The package whose import registers the real (ManiSkill) specs."""
+TIME_LIMIT = WrapperSpec("MSTimeLimit", entry_point="mani_skill.utils.registration:TimeLimitWrapper",
+                         kwargs={"max_episode_steps": MAX_STEPS})
+"""The wrapper ManiSkill's ``register_env`` adds to every spec (batched ``truncated``)."""
+
+
+def env_id_of(task: str) -> str:
+    """The registered id of a task name: ``OTA-<CamelCaseName>-v1``."""
+    return "OTA-" + "".join(word.capitalize() for word in task.split("_")) + "-v1"
+
+
+ENV_IDS: dict[str, str] = {task: env_id_of(task) for task in TASKS}
+"""Task name -> gymnasium id (``ota_skill.tasks.TASK_IDS`` holds the same, registered by ManiSkill)."""
+
+
+def _make(env_id: str, **kwargs):
+    """A placeholder's entry point: register the real specs, then build the env as ManiSkill's spec does."""
+    import ota_skill.tasks  # noqa: F401  (withdraws the placeholders, ManiSkill registers the real specs)
+    from mani_skill.utils.registration import make
+
+    return make(env_id, **kwargs)
+
+
+def _make_vec(env_id: str, **kwargs):
+    """A placeholder's vector entry point (ManiSkill's ``make_vec``)."""
+    import ota_skill.tasks  # noqa: F401
+    from mani_skill.utils.registration import make_vec
+
+    return make_vec(env_id, **kwargs)
+
+
+def is_placeholder(spec: gym.envs.registration.EnvSpec) -> bool:
+    """Whether a registry entry is one of ours (not yet replaced by ManiSkill's)."""
+    return isinstance(spec.entry_point, partial) and spec.entry_point.func is _make
+
+
+def withdraw_placeholders() -> None:
+    """Remove our placeholders from gymnasium's registry (ManiSkill's specs are about to take their place)."""
+    for env_id in ENV_IDS.values():
+        spec = gym.registry.get(env_id)
+        if spec is not None and is_placeholder(spec):
+            del gym.registry[env_id]
+
+
+class _WithdrawBeforeTasks(importlib.abc.MetaPathFinder):
+    """Withdraws the placeholders when the first task module is imported, then leaves ``sys.meta_path``.
+
+    It waits for a module *inside* ``ota_skill.tasks``: the package imports every task module before
+    anything registers, and a bare ``importlib.util.find_spec("ota_skill.tasks")`` imports nothing.
+    """
+
+    def find_spec(self, fullname, path=None, target=None):
+        """Finds nothing; on the first task module it withdraws the placeholders and removes itself."""
+        if fullname.startswith(TASKS_MODULE + "."):
+            withdraw_placeholders()
+            sys.meta_path[:] = [f for f in sys.meta_path if f is not self]
+        return None
+
+
+def register_placeholders() -> None:
+    """Register every task id as a placeholder, unless the real specs are already registered."""
+    if TASKS_MODULE in sys.modules:
+        return
+    for env_id in ENV_IDS.values():
+        if env_id in gym.registry:
+            continue
+        gym.register(env_id, entry_point=partial(_make, env_id=env_id),
+                     vector_entry_point=partial(_make_vec, env_id=env_id), max_episode_steps=MAX_STEPS,
+                     disable_env_checker=True, additional_wrappers=(TIME_LIMIT,))
+    if not any(isinstance(f, _WithdrawBeforeTasks) for f in sys.meta_path):
+        sys.meta_path.insert(0, _WithdrawBeforeTasks())
