@@ -4,8 +4,11 @@ Every (method, task, seed) run is trained with ``ota_skill.train`` under one pro
 evaluated under the fixed protocol of ``ota_skill.evaluate`` and written as one row of
 ``leaderboard/results.csv`` (plus its chosen viewpoints); then the tables and figures are
 regenerated. A run whose row already holds the same run id (a hash of method config, task,
-seed, profile, episodes, package and task-code versions) is not repeated, and training
-resumes from its checkpoint, so an interrupted bench picks up where it stopped.
+seed, profile, episodes, package version, task-code version and training and evaluation code
+versions, `ota_skill.versions`) is not repeated, and training resumes from its checkpoint, so an
+interrupted bench picks up where it stopped. A row of other code or settings is redone, and the plan
+names each; a run directory trained under other code is moved aside and trained afresh, and an
+evaluation-code change alone re-evaluates without retraining.
 
 ``--submission leaderboard/submissions/<name>`` evaluates a community policy under the same
 protocol and seeds (no training) and adds its rows marked as a submission.
@@ -17,6 +20,7 @@ existing cluster); rows come back to the same CSV. ``local`` runs them one after
 from __future__ import annotations
 
 import argparse
+import functools
 import hashlib
 import json
 import shutil
@@ -32,6 +36,7 @@ from ota_skill import __version__, leaderboard, tasks
 from ota_skill.evaluate import evaluate
 from ota_skill.metrics import summarise
 from ota_skill.names import KNOWN_METHODS, METHODS, TASKS
+from ota_skill.versions import evaluation_version, row_version
 
 PROFILES = ("smoke", "quick", "paper")
 """Training budgets, as ``ota_skill.train`` defines them."""
@@ -46,6 +51,13 @@ ESTIMATED_SECONDS = {"smoke": 60, "quick": 105, "paper": 6 * 3600}
 (a guess; see README)."""
 
 
+@functools.cache
+def _run_config(task: str, method: str, seed: int, profile: str) -> dict:
+    """`train.run_config`, once per process: in the process that trains and evaluates (a Ray worker, too)."""
+    from ota_skill.train import run_config
+    return run_config(task, method, seed, profile)
+
+
 @dataclass(frozen=True)
 class Run:
     """One cell of the grid."""
@@ -57,12 +69,20 @@ class Run:
     episodes: int
 
     def run_id(self) -> str:
-        """Hash of everything that determines this run's result: the training run's config, episodes, version."""
-        from ota_skill.train import run_config
-        c = run_config(self.task, self.method, self.seed, self.profile)
+        """Hash of everything that determines this run's result: the training run's config, episodes, versions."""
+        c = self.config
         blob = json.dumps([self.method, c["config"], self.task, self.seed, self.profile, self.episodes, __version__,
-                           c["demo_version"]], sort_keys=True, default=str)
+                           c["demo_version"], self.code_version()], sort_keys=True, default=str)
         return hashlib.sha256(blob.encode()).hexdigest()[:12]
+
+    @property
+    def config(self) -> dict:
+        """The training run's `config.json` (`train.run_config`; read-only, taken once per process)."""
+        return _run_config(self.task, self.method, self.seed, self.profile)
+
+    def code_version(self) -> str:
+        """The `code_version` of this run's row: training and evaluation code (`versions.row_version`)."""
+        return row_version(self.config["code_version"])
 
     def run_dir(self, root: Path) -> Path:
         """Where the training run lives."""
@@ -80,20 +100,32 @@ def device_name() -> str:
 def trained(run: Run, run_dir: Path) -> bool:
     """Whether `run_dir` holds a finished training run of exactly this run's config.
 
-    A directory trained under another config or task version (the code changed since) is moved
-    aside to `<dir>.stale` (replacing an older one), so the run trains afresh.
+    A directory trained under another config, task version or code version (the code changed since)
+    is moved aside to `<dir>.stale` (replacing an older one), with a line that says what differs, so
+    the run trains afresh.
     """
-    from ota_skill.train import CHECKPOINT, read_checkpoint, run_config
+    from ota_skill.train import CHECKPOINT, read_checkpoint
     if not (run_dir / CHECKPOINT).exists():
         return False
-    saved = json.loads((run_dir / "config.json").read_text())
-    if saved != run_config(run.task, run.method, run.seed, run.profile):
+    saved, current = json.loads((run_dir / "config.json").read_text()), run.config
+    if saved != current:
         stale = run_dir.with_name(run_dir.name + ".stale")
         shutil.rmtree(stale, ignore_errors=True)
         run_dir.rename(stale)
-        print(f"{run_dir}: trained under another config or task version; moved to {stale.name}, retraining")
+        print(f"{run_dir}: trained under another {differences(saved, current)}; moved to {stale.name}, retraining")
         return False
     return bool(read_checkpoint(run_dir)[1].get("finished"))
+
+
+def differences(saved: dict, current: dict) -> str:
+    """What differs between two run configs, in words: version changes as `old -> new`, other keys by name."""
+    parts = []
+    for key in sorted(set(saved) | set(current)):
+        old, new = saved.get(key), current.get(key)
+        if old != new:
+            versioned = key.endswith("_version") and not isinstance(old, dict)
+            parts.append(f"{key} ({old or 'none'} -> {new})" if versioned else key)
+    return ", ".join(parts)
 
 
 def execute(run: Run, runs_root: str, use_wandb: bool = False) -> tuple[list[dict], list[dict]]:
@@ -107,7 +139,7 @@ def execute(run: Run, runs_root: str, use_wandb: bool = False) -> tuple[list[dic
     key = dict(method=run.method, task=run.task, seed=run.seed, profile=run.profile)
     row = leaderboard.result_row(summarise(records), episodes=run.episodes, updates=policy.meta["updates"],
                                  demos=resolve(run.method, run.profile).demos, device=device_name(),
-                                 run_id=run.run_id(), **key)
+                                 run_id=run.run_id(), code_version=run.code_version(), **key)
     return [row], leaderboard.viewpoint_rows(records, **key)
 
 
@@ -129,7 +161,8 @@ def evaluate_submission(folder: str, profile: str, episodes: int, seeds: int, ta
                                  .encode()).hexdigest()[:12]
             notes = "privileged: reads the simulator" if sub.privileged else ""
             rows.append(leaderboard.result_row(summarise(records), episodes=episodes, updates=0, demos=0,
-                                               device=device_name(), run_id=rid, notes=notes, **key))
+                                               device=device_name(), run_id=rid, code_version=evaluation_version(),
+                                               notes=notes, **key))
             views += leaderboard.viewpoint_rows(records, **key)
     return rows, views
 
@@ -152,6 +185,22 @@ def finished_ids(results: Path) -> set[str]:
     if not results.exists():
         return set()
     return set(leaderboard.read_results(results)["run_id"])
+
+
+def outdated(results: Path, runs: list[Run]) -> list[str]:
+    """Runs of `runs` whose key has a row of another run id (code, config or protocol changed), in words."""
+    if not results.exists():
+        return []
+    rows = leaderboard.read_results(results)
+    rows = rows[~rows.submission].set_index(["method", "task", "seed", "profile"])
+    out = []
+    for run in runs:
+        key = (run.method, run.task, run.seed, run.profile)
+        if key in rows.index and rows.loc[key, "run_id"] != run.run_id():
+            old, new = rows.loc[key, "code_version"] or "none", run.code_version()
+            change = f"code_version {old} -> {new}" if old != new else "config, episodes or task version"
+            out.append(f"{run.method}/{run.task}/seed{run.seed}/{run.profile}: {change}")
+    return out
 
 
 def write_rows(results: Path, rows: list[dict], views: list[dict]) -> None:
@@ -208,6 +257,8 @@ def main(argv=None) -> int:
         print(f"plan: {len(runs)} runs ({len(runs) - len(todo)} already finished), profile {args.profile}, "
               f"{runs[0].episodes} episodes per seed, executor {args.executor}; "
               f"estimated {est / 60:.0f} min", flush=True)
+        for line in outdated(results, todo):
+            print(f"redo (its row is of other code or settings): {line}", flush=True)
         t0 = time.time()
         for rows, views in tqdm(run_all(todo, args), total=len(todo), desc="runs", unit="run"):
             write_rows(results, rows, views)

@@ -12,6 +12,10 @@ Both CSVs are validated on every read (missing or unknown column, bad value, dup
 `LeaderboardError`); `upsert_rows` replaces only the rows of the runs it is given, and never
 writes over a file it cannot read. Writers take an advisory lock next to the file, so runs
 finishing in parallel processes do not lose each other's rows.
+
+`results.csv` is at schema `RESULTS_SCHEMA_VERSION` (2: `code_version` added). A file in an older
+layout (`RESULTS_LAYOUTS`) is read as the current one, its missing columns empty, and the next upsert
+rewrites it in the current layout; its rows keep their run ids.
 """
 import argparse
 import contextlib
@@ -65,6 +69,8 @@ class Column:
     """Empty cell allowed: "not applicable" (NaN) for float, empty text for str."""
     rule: str = ""
     """A constraint checked outside the column (stated in `allowed`)."""
+    pattern: str = ""
+    """Regular expression a non-empty str cell must match in full (stated in `allowed` by `rule`)."""
 
     @property
     def allowed(self) -> str:
@@ -126,9 +132,22 @@ RESULTS_SCHEMA: tuple[Column, ...] = _KEY_COLUMNS + (
     Column("git_commit", "str", "commit of the code loaded by the run, `+dirty` with uncommitted changes (`unknown` outside git)"),
     Column("date", "date", "when the evaluation finished"),
     Column("run_id", "str", "id of the run, linking the row to its logs and checkpoints"),
+    Column("code_version", "str", "`<training>.<evaluation>` code versions (`ota_skill.versions`; the first is also "
+           "in the run directory's config.json); a submission: `<evaluation>`", nullable=True,
+           rule="12 hex digits, `.`, 12 hex digits (a submission: 12 hex digits); empty in rows of schema 1",
+           pattern=r"([0-9a-f]{12}\.)?[0-9a-f]{12}"),
     Column("notes", "str", "free text", nullable=True),
 )
 """Columns of `results.csv`, in file order."""
+
+RESULTS_SCHEMA_VERSION = 2
+"""Layout of `results.csv`: 1 = before `code_version`, 2 = now."""
+
+RESULTS_LAYOUTS: dict[int, tuple[str, ...]] = {
+    1: tuple(c.name for c in RESULTS_SCHEMA if c.name != "code_version"),
+    RESULTS_SCHEMA_VERSION: tuple(c.name for c in RESULTS_SCHEMA),
+}
+"""Header of each `results.csv` schema version that is still read."""
 
 RESULTS_KEY: tuple[str, ...] = tuple(c.name for c in _KEY_COLUMNS)
 """What identifies a run: a rerun with the same key replaces the row."""
@@ -208,6 +227,8 @@ def _convert(text: pd.Series, col: Column) -> tuple[pd.Series, pd.Series]:
     empty = text == ""
     if col.dtype in ("str", "date"):
         bad = empty & (not col.nullable)
+        if col.pattern:
+            bad |= ~empty & ~text.str.fullmatch(col.pattern)
         if col.dtype == "date":
             bad |= ~text.map(_is_iso_date)
         return text, bad
@@ -243,10 +264,17 @@ def _out_of_range(values: pd.Series, col: Column) -> pd.Series:
     return bad
 
 
+def _upgrade_results(raw: pd.DataFrame) -> pd.DataFrame:
+    """A raw `results.csv` frame in the current layout; an older layout's new columns come empty."""
+    if tuple(raw.columns) in RESULTS_LAYOUTS.values():
+        return raw.reindex(columns=[c.name for c in RESULTS_SCHEMA], fill_value="")
+    return raw  # not a known layout: _parse names the missing or unknown columns
+
+
 def read_results(path: str | Path) -> pd.DataFrame:
-    """The validated, typed `results.csv`."""
+    """The validated, typed `results.csv` (an older schema version read as the current one)."""
     path = Path(path)
-    return _parse(_read_raw(path), RESULTS_SCHEMA, RESULTS_KEY, str(path))
+    return _parse(_upgrade_results(_read_raw(path)), RESULTS_SCHEMA, RESULTS_KEY, str(path))
 
 
 def read_viewpoints(path: str | Path) -> pd.DataFrame:
@@ -282,8 +310,12 @@ def _cell(value: object, col: Column) -> str:
     return str(value)
 
 
-def _upsert(path: Path, rows: Iterable[dict], schema: tuple[Column, ...], unique: tuple[str, ...]) -> pd.DataFrame:
-    """Replace every run (`RESULTS_KEY`) present in `rows` by `rows`; keep all other rows verbatim."""
+def _upsert(path: Path, rows: Iterable[dict], schema: tuple[Column, ...], unique: tuple[str, ...],
+            upgrade: Callable[[pd.DataFrame], pd.DataFrame] = lambda raw: raw) -> pd.DataFrame:
+    """Replace every run (`RESULTS_KEY`) present in `rows` by `rows`; keep all other rows verbatim.
+
+    `upgrade` turns the existing file's raw frame into the current layout first.
+    """
     names = [c.name for c in schema]
     rows = list(rows)
     if not rows:
@@ -295,7 +327,7 @@ def _upsert(path: Path, rows: Iterable[dict], schema: tuple[Column, ...], unique
     with _locked(path):
         raw = new_raw
         if path.exists():
-            old_raw = _read_raw(path)
+            old_raw = upgrade(_read_raw(path))
             old = _parse(old_raw, schema, unique, str(path))
             key = list(RESULTS_KEY)
             replaced = pd.MultiIndex.from_frame(old[key]).isin(pd.MultiIndex.from_frame(new[key]))
@@ -309,7 +341,7 @@ def _upsert(path: Path, rows: Iterable[dict], schema: tuple[Column, ...], unique
 
 def upsert_rows(path: str | Path, rows: Iterable[dict]) -> pd.DataFrame:
     """Write result rows (dicts with every `RESULTS_SCHEMA` column) into `results.csv`, replacing same-key rows."""
-    return _upsert(Path(path), rows, RESULTS_SCHEMA, RESULTS_KEY)
+    return _upsert(Path(path), rows, RESULTS_SCHEMA, RESULTS_KEY, _upgrade_results)
 
 
 def upsert_viewpoints(path: str | Path, rows: Iterable[dict]) -> pd.DataFrame:
@@ -322,28 +354,31 @@ def _git_commit() -> str:
     """HEAD of the checkout this package runs from, `+dirty` when tracked files differ from it, or `unknown`.
 
     Read once per process, when the first row is stamped, so a commit made while a long bench runs
-    does not relabel rows produced by the code that was loaded.
+    does not relabel rows produced by the code that was loaded. An installed wheel is no checkout,
+    also when its environment lies inside some other git repository: `unknown` (`code_version` still
+    says which code ran).
     """
-    here = Path(__file__).parent
+    here = Path(__file__).resolve().parent
     try:
-        head, status = (subprocess.run(["git", *cmd], cwd=here, capture_output=True, text=True, timeout=10)
-                        for cmd in (["rev-parse", "HEAD"], ["status", "--porcelain", "--untracked-files=no"]))
+        top, head, status = (subprocess.run(["git", *cmd], cwd=here, capture_output=True, text=True, timeout=10)
+                             for cmd in (["rev-parse", "--show-toplevel"], ["rev-parse", "HEAD"],
+                                         ["status", "--porcelain", "--untracked-files=no"]))
     except (OSError, subprocess.TimeoutExpired):
         return "unknown"
-    if head.returncode != 0:
+    if head.returncode != 0 or top.returncode != 0 or Path(top.stdout.strip()).resolve() != here.parent:
         return "unknown"
     return head.stdout.strip() + ("+dirty" if status.stdout.strip() else "")
 
 
 def result_row(summary: dict[str, float], *, method: str, task: str, seed: int, profile: str, episodes: int,
-               updates: int, demos: int, device: str, run_id: str, submission: bool = False,
+               updates: int, demos: int, device: str, run_id: str, code_version: str, submission: bool = False,
                notes: str = "") -> dict:
-    """A `results.csv` row from one seed's `metrics.summarise`, stamped with version, commit and date."""
+    """A `results.csv` row from one seed's `metrics.summarise`, stamped with versions, commit and date."""
     return {"method": method, "task": task, "seed": seed, "profile": profile, "submission": submission,
             "episodes": episodes, **{m: summary[m] for m in METRICS}, "updates": updates, "demos": demos,
             "device": device, "package_version": __version__, "git_commit": _git_commit(),
             "date": datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds"),
-            "run_id": run_id, "notes": notes}
+            "run_id": run_id, "code_version": code_version, "notes": notes}
 
 
 def viewpoint_rows(records: list[EpisodeRecord], *, method: str, task: str, seed: int, profile: str,

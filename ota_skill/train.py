@@ -56,6 +56,7 @@ from ota_skill.demos.storage import DEFAULT_ROOT, DemoStore, task_version
 from ota_skill.files import atomic_path, atomic_write_text
 from ota_skill.sim.active_env import ActiveCameraEnv
 from ota_skill.sim.executor import is_invalid
+from ota_skill.versions import training_version
 from ota_skill.vision.occupancy import OccupancyConfig, roi_entropy
 
 
@@ -302,10 +303,15 @@ def _wandb_run(run_dir: Path, name: str, config: dict):
 
 # -- the trainer -------------------------------------------------------------------------------------
 def run_config(task: str, method: str | MethodConfig, seed: int, profile: str | Profile) -> dict:
-    """What a run directory's `config.json` records: everything that determines the training run."""
+    """What a run directory's `config.json` records: everything that determines the training run.
+
+    `demo_version` hashes the task and sim code behind the demos, `code_version` the agents, trainer and
+    perception code with the resolved config (`ota_skill.versions`).
+    """
     cfg = resolve(method, profile)
     return {"task": task, "method": cfg.name, "seed": seed, "profile": get_profile(profile).name,
-            "demo_version": task_version(tasks.env_class(task)), "config": cfg.to_dict()}
+            "demo_version": task_version(tasks.env_class(task)), "code_version": training_version(cfg.to_dict()),
+            "config": cfg.to_dict()}
 
 
 def train(task: str, method: str, seed: int = 0, profile: str | Profile = "quick", run_dir: str | Path | None = None,

@@ -1,10 +1,13 @@
-"""The benchmark end to end on the smoke profile (issue 5's CI check), its plan and its reuse of finished runs."""
+"""The benchmark end to end on the smoke profile (issue 5's CI check), its plan, its reuse of finished runs and
+its redoing of runs whose code changed."""
 
 import json
 import shutil
 
 import pytest
 
+from ota_skill import bench, versions
+from ota_skill import train as train_module
 from ota_skill.bench import Run, trained
 from ota_skill.bench import main as bench_main
 from ota_skill.leaderboard import read_results, read_viewpoints
@@ -78,3 +81,50 @@ def test_a_run_trained_under_another_task_version_is_set_aside_not_reused(smoke_
     (old / "config.json").write_text(json.dumps(config))
     assert not trained(run, old)
     assert not old.exists() and (tmp_path / "old.stale" / "checkpoint.safetensors").exists()
+
+
+@pytest.fixture
+def c2f_copy(smoke_bench, tmp_path, monkeypatch):
+    """A copy of the smoke bench's c2f_front run and results, and bench arguments for it; no per-process config cache."""
+    root, _ = smoke_bench
+    run = Run("c2f_front", "press_switch", 0, "smoke", 1)
+    shutil.copytree(run.run_dir(root / "runs"), run.run_dir(tmp_path / "runs"))
+    (tmp_path / "lb").mkdir()
+    shutil.copy(root / "lb" / "results.csv", tmp_path / "lb" / "results.csv")
+    monkeypatch.setattr(bench, "_run_config", bench._run_config.__wrapped__)
+    args = ["--tasks", "press_switch", "--methods", "c2f_front", "--profile", "smoke", "--seeds", "1", "--episodes", "1",
+            "--results", str(tmp_path / "lb" / "results.csv"), "--runs", str(tmp_path / "runs")]
+    return run, run.run_dir(tmp_path / "runs"), args
+
+
+def c2f_row(args):
+    """The c2f_front row of the results file in `args`."""
+    rows = read_results(args[args.index("--results") + 1])
+    return rows[rows.method == "c2f_front"].iloc[0]
+
+
+def test_a_training_code_change_is_reported_and_retrains_the_run(c2f_copy, monkeypatch, capsys):
+    run, run_dir, args = c2f_copy
+    old_row = c2f_row(args)
+    assert old_row.code_version == run.code_version()
+    monkeypatch.setattr(train_module, "training_version", lambda config: "feedc0de0000")  # as if agents/ changed
+    assert bench_main(args) == 0
+    out = capsys.readouterr().out
+    old_training = old_row.code_version.split(".")[0]
+    assert f"c2f_front/press_switch/seed0/smoke: code_version {old_row.code_version} -> feedc0de0000." in out
+    assert f"trained under another code_version ({old_training} -> feedc0de0000); moved to seed0.stale" in out
+    assert json.loads((run_dir / "config.json").read_text())["code_version"] == "feedc0de0000"
+    assert (run_dir.with_name("seed0.stale") / "checkpoint.safetensors").exists()
+    new_row = c2f_row(args)
+    assert new_row.code_version.startswith("feedc0de0000.") and new_row.run_id == run.run_id() != old_row.run_id
+
+
+def test_an_evaluation_code_change_re_evaluates_without_retraining(c2f_copy, monkeypatch, capsys):
+    run, run_dir, args = c2f_copy
+    checkpoint = (run_dir / "checkpoint.safetensors").read_bytes()
+    monkeypatch.setattr(versions, "evaluation_version", lambda root=None: "0" * 12)
+    assert bench_main(args) == 0
+    out = capsys.readouterr().out
+    assert "code_version" in out and "redo" in out and "retraining" not in out
+    assert (run_dir / "checkpoint.safetensors").read_bytes() == checkpoint
+    assert c2f_row(args).code_version.endswith("." + "0" * 12)

@@ -13,11 +13,16 @@ from ota_skill.metrics import METRICS, EpisodeRecord
 from ota_skill.names import TASKS
 
 
+CODE_VERSION = "0123456789ab.ba9876543210"
+"""A well-formed `code_version` (training.evaluation)."""
+REPO = Path(__file__).resolve().parents[1]
+
+
 def row(method="ours", task="press_switch", seed=0, sr=0.5, **changes) -> dict:
     """A valid results row; `changes` overrides any column."""
     summary = {**dict.fromkeys(METRICS, 0.1), "sr": sr, "el": 5.0, "fi": 2.0, "ni": 3.0, "ef": 0.2, "to": 0.3}
     r = lb.result_row(summary, method=method, task=task, seed=seed, profile="quick", episodes=5, updates=100,
-                      demos=30, device="cpu", run_id=f"{method}__{task}__{seed}")
+                      demos=30, device="cpu", run_id=f"{method}__{task}__{seed}", code_version=CODE_VERSION)
     return {**r, **changes}
 
 
@@ -56,6 +61,8 @@ def test_result_row_matches_schema_and_round_trips(tmp_path):
     (lambda df: df.assign(date="yesterday"), "column 'date'"),
     (lambda df: df.assign(device=""), "column 'device'"),
     (lambda df: df.assign(method="my_policy"), "not a known method"),
+    (lambda df: df.assign(code_version="0123456789ab"[:-1]), "column 'code_version'"),
+    (lambda df: df.assign(code_version=CODE_VERSION + ".0"), "column 'code_version'"),
     (lambda df: pd.concat([df, df]), "duplicate key"),
 ])
 def test_schema_violations_raise(tmp_path, edit, message):
@@ -83,6 +90,31 @@ def test_bad_new_rows_are_refused_before_touching_the_file(tmp_path):
     with pytest.raises(lb.LeaderboardError, match="duplicate key"):
         lb.upsert_rows(path, [row(seed=1), row(seed=1)])
     assert path.read_bytes() == before
+
+
+def test_a_schema_1_file_is_read_and_its_rows_kept_verbatim_when_upgraded(tmp_path):
+    committed = REPO / "leaderboard" / "results.csv"  # written before code_version existed
+    header = lines(committed)[0].split(",")
+    assert tuple(header) == lb.RESULTS_LAYOUTS[1] != lb.RESULTS_LAYOUTS[lb.RESULTS_SCHEMA_VERSION]
+    old = lb.read_results(committed)
+    assert len(old) > 0 and (old.code_version == "").all()
+    path = tmp_path / "results.csv"
+    path.write_bytes(committed.read_bytes())
+    lb.upsert_rows(path, [row(method="ours", task="press_switch", seed=7, submission=True)])
+    new = lb.read_results(path)
+    assert lines(path)[0].split(",") == list(lb.RESULTS_LAYOUTS[lb.RESULTS_SCHEMA_VERSION])
+    kept = new[new.run_id.isin(old.run_id)].reset_index(drop=True)
+    pd.testing.assert_frame_equal(kept, old.sort_values(list(lb.RESULTS_KEY)).reset_index(drop=True))
+    assert new.code_version[~new.run_id.isin(old.run_id)].tolist() == [CODE_VERSION]
+
+
+def test_a_file_of_an_unknown_layout_names_its_columns(tmp_path):
+    path = tmp_path / "results.csv"
+    lb.upsert_rows(path, [row()])
+    df = pd.read_csv(path, dtype=str, keep_default_na=False)
+    df.drop(columns=["code_version", "notes"]).to_csv(path, index=False)
+    with pytest.raises(lb.LeaderboardError, match=r"missing column\(s\) \['code_version', 'notes'\]"):
+        lb.read_results(path)
 
 
 # ---- upsert --------------------------------------------------------------------------------------
@@ -114,7 +146,7 @@ def test_truncated_row_is_reported(tmp_path):
     lb.upsert_rows(path, [row(), row(seed=1)])
     text = path.read_text()
     path.write_text(text[: text.rindex(",ours__")])  # the last row loses its trailing fields
-    with pytest.raises(lb.LeaderboardError, match="row 2 has 22 fields, the header 24"):
+    with pytest.raises(lb.LeaderboardError, match="row 2 has 22 fields, the header 25"):
         lb.read_results(path)
 
 
