@@ -5,14 +5,13 @@ task modules pull in ManiSkill, SAPIEN and torch (seconds). So that ``import ota
 still makes ``gymnasium.make("OTA-PressSwitch-v1")`` work, as ``gymnasium.make("ota_skill:OTA-PressSwitch-v1")``
 does in a fresh process, `register_placeholders` first registers each id with ManiSkill's spec (time
 limit, ManiSkill's ``TimeLimitWrapper``, no env checker) and an entry point that imports
-``ota_skill.tasks`` and hands over to ManiSkill's ``make``. The first import of ``ota_skill.tasks``
-(through that entry point or any other way) withdraws the placeholders before its first task module
-registers, so ManiSkill's own specs replace them without gymnasium's "Overriding environment" warning.
+``ota_skill.tasks`` and hands over to ManiSkill's ``make``. ``ota_skill.tasks`` withdraws the
+placeholders before its first task module registers, so ManiSkill's own specs replace them without
+gymnasium's "Overriding environment" warning.
 """
 
 from __future__ import annotations
 
-import importlib.abc
 import sys
 from functools import partial
 
@@ -67,21 +66,6 @@ def withdraw_placeholders() -> None:
             del gym.registry[env_id]
 
 
-class _WithdrawBeforeTasks(importlib.abc.MetaPathFinder):
-    """Withdraws the placeholders when the first task module is imported, then leaves ``sys.meta_path``.
-
-    It waits for a module *inside* ``ota_skill.tasks``: the package imports every task module before
-    anything registers, and a bare ``importlib.util.find_spec("ota_skill.tasks")`` imports nothing.
-    """
-
-    def find_spec(self, fullname, path=None, target=None):
-        """Finds nothing; on the first task module it withdraws the placeholders and removes itself."""
-        if fullname.startswith(TASKS_MODULE + "."):
-            withdraw_placeholders()
-            sys.meta_path[:] = [f for f in sys.meta_path if f is not self]
-        return None
-
-
 def register_placeholders() -> None:
     """Register every task id as a placeholder, unless the real specs are already registered."""
     if TASKS_MODULE in sys.modules:
@@ -92,5 +76,3 @@ def register_placeholders() -> None:
         gym.register(env_id, entry_point=partial(_make, env_id=env_id),
                      vector_entry_point=partial(_make_vec, env_id=env_id), max_episode_steps=MAX_STEPS,
                      disable_env_checker=True, additional_wrappers=(TIME_LIMIT,))
-    if not any(isinstance(f, _WithdrawBeforeTasks) for f in sys.meta_path):
-        sys.meta_path.insert(0, _WithdrawBeforeTasks())

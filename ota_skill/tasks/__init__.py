@@ -5,19 +5,14 @@ from __future__ import annotations
 import gymnasium as gym
 from mani_skill.utils.registration import REGISTERED_ENVS
 
-from . import basketball_in_hoop, meat_off_grill, meat_on_grill, open_drawer, press_switch, put_rubbish_in_bin, take_money_out_safe, unplug_charger  # noqa: F401  (registers the environments)
+from ota_skill.registration import ENV_IDS, withdraw_placeholders
 
-TASK_IDS = {
-    "basketball_in_hoop": "OTA-BasketballInHoop-v1",
-    "meat_off_grill": "OTA-MeatOffGrill-v1",
-    "meat_on_grill": "OTA-MeatOnGrill-v1",
-    "open_drawer": "OTA-OpenDrawer-v1",
-    "press_switch": "OTA-PressSwitch-v1",
-    "unplug_charger": "OTA-UnplugCharger-v1",
-    "take_money_out_safe": "OTA-TakeMoneyOutSafe-v1",
-    "put_rubbish_in_bin": "OTA-PutRubbishInBin-v1",
-}
-"""Task name -> registered environment id."""
+withdraw_placeholders()  # `import ota_skill`'s placeholders give way to ManiSkill's specs, registered below
+
+from . import basketball_in_hoop, meat_off_grill, meat_on_grill, open_drawer, press_switch, put_rubbish_in_bin, take_money_out_safe, unplug_charger  # noqa: E402, F401  (registers the environments)
+
+TASK_IDS = ENV_IDS
+"""Task name -> registered environment id (`ota_skill.registration.ENV_IDS`)."""
 
 
 def env_id(task: str) -> str:
