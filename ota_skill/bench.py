@@ -33,13 +33,12 @@ import torch
 from tqdm import tqdm
 
 from ota_skill import __version__, leaderboard, tasks
+from ota_skill.profiles import PROFILES
 from ota_skill.evaluate import evaluate
 from ota_skill.metrics import summarise
 from ota_skill.names import KNOWN_METHODS, METHODS, TASKS
 from ota_skill.versions import evaluation_version, row_version
 
-PROFILES = ("smoke", "quick", "paper")
-"""Training budgets, as ``ota_skill.train`` defines them."""
 DEFAULT_EPISODES = {"smoke": 2, "quick": 10, "paper": 100}
 """Evaluation episodes per seed when --episodes is not given (paper: 100 x 3 seeds)."""
 DEFAULT_SEEDS = {"smoke": 1, "quick": 1, "paper": 3}

@@ -34,14 +34,14 @@ import numpy as np
 import pandas as pd
 from matplotlib.figure import Figure
 
-from ota_skill import __version__
+from ota_skill import __version__, profiles
 from ota_skill.files import atomic_write, remove_stale_temps
 from ota_skill.metrics import MAX_STEPS, METRICS, EpisodeRecord
 from ota_skill.names import (ABLATION_COMPONENTS, ABLATIONS, DEMO_VARIANTS, KNOWN_METHODS, METHODS, TASK_TITLES,
                              TASKS, paper_name)
 
-PROFILES: tuple[str, ...] = ("smoke", "quick", "paper")
-"""Budget profiles of `python -m ota_skill.bench --profile`."""
+PROFILES: tuple[str, ...] = tuple(profiles.PROFILES)
+"""Budget profiles of `python -m ota_skill.bench --profile`, smallest first."""
 
 SUBMISSION_MARK = "†"
 """Suffix of a community submission's name in the tables."""
@@ -513,7 +513,8 @@ def _budget(df: pd.DataFrame) -> str:
             f"training seeds {values('seed')} · episodes {values('episodes')} per seed · device {values('device')}")
     if df.submission.any():
         text += f" · {SUBMISSION_MARK} community submission"
-    return text
+    changes = "; ".join(f"`{p}`: {profiles.describe(p)}" for p in sorted(df.profile.unique()) if p in profiles.PROFILES)
+    return f"{text}\n\nSettings against the released ones: {changes}" if changes else text
 
 
 def _task_table(df: pd.DataFrame, metric: str) -> str:

@@ -21,10 +21,9 @@ the checkpoint: weights, optimiser, counters and RNG states come back; the repla
 demos (its online part is not checkpointed: at the paper's scale it is tens of GB), and metrics rows
 newer than the checkpoint are dropped. `load_policy(run_dir)` gives the evaluation-facing `Policy`.
 
-Profiles (`PROFILES`) override the scale fields of a method config and may scale its learning rates:
-`paper` (none: 40,000 updates, batch 128, width 64, lr 5e-4; for a CUDA GPU), `quick` (the CPU default,
-about 2 minutes for one task and method; 200 updates at 4x the learning rates) and `smoke` (seconds of
-learning, for tests).
+Profiles (`ota_skill.profiles`) override the scale fields of a method config and may scale its learning
+rates: `paper` (the released settings; for a CUDA GPU), `quick` (the CPU default, about 2 minutes for one
+task and method) and `smoke` (seconds of learning, for tests).
 """
 
 from __future__ import annotations
@@ -38,7 +37,7 @@ import sys
 import time
 from collections import deque
 from collections.abc import Callable, Iterator
-from dataclasses import dataclass, field, replace
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
@@ -54,57 +53,19 @@ from ota_skill.agents.stack import Policy, Stack
 from ota_skill.demos.__main__ import collect
 from ota_skill.demos.storage import DEFAULT_ROOT, DemoStore, task_version
 from ota_skill.files import atomic_path, atomic_write_text
+from ota_skill.profiles import PROFILES, Profile, get_profile
 from ota_skill.sim.active_env import ActiveCameraEnv
 from ota_skill.sim.executor import is_invalid
 from ota_skill.versions import training_version
 from ota_skill.vision.occupancy import OccupancyConfig, roi_entropy
 
 
-@dataclass(frozen=True)
-class Profile:
-    """A training scale: overrides of `MethodConfig` fields plus run settings."""
-
-    name: str
-    """Profile name, recorded in every run."""
-    overrides: dict = field(default_factory=dict)
-    """MethodConfig field -> value at this scale (empty: the method's paper-scale values)."""
-    lr_scale: float = 1.0
-    """Multiplier on the method's learning rates (`nbv_lr`, `nbp_lr`; a rate of 0 stays 0) before `overrides`."""
-    max_demos: int | None = None
-    """Cap on the method's demo count (None: as the method says)."""
-    checkpoint_every: int = 1000
-    """Updates between checkpoints."""
-    log_every: int = 100
-    """Updates between metrics rows."""
-
-
-PROFILES: dict[str, Profile] = {
-    "paper": Profile("paper"),
-    "quick": Profile("quick", dict(width=8, latent=4, batch_size=8, updates=200, replay_capacity=4096,
-                                   replay_ratio=80, warmup=16, augment_every_n=3, occupancy_stride=4,
-                                   occupancy_samples=32),
-                     lr_scale=4.0, checkpoint_every=50, log_every=10),
-    "smoke": Profile("smoke", dict(width=8, latent=4, dense_feats=32, batch_size=4, updates=6, replay_capacity=256,
-                                   replay_ratio=12, warmup=4, augment_every_n=4, occupancy_stride=8,
-                                   occupancy_samples=16),
-                     max_demos=2, checkpoint_every=2, log_every=1),
-}
-"""Training profiles by name (the CLI's `--profile`)."""
 TRAIN_SEED_OFFSET = 1_000_000
 """Training episodes of run seed s use env seeds TRAIN_SEED_OFFSET * (s + 1) + k, far from demo seeds (0, 1, ...)."""
 SUCCESS_WINDOW = 10
 """Episodes in the running training success rate."""
 CHECKPOINT = "checkpoint.safetensors"
 """File name of the latest checkpoint in a run directory."""
-
-
-def get_profile(profile: str | Profile) -> Profile:
-    """A profile by name from `PROFILES`, or a `Profile` as it is (e.g. a benchmark's variant of one)."""
-    if isinstance(profile, Profile):
-        return profile
-    if profile not in PROFILES:
-        raise ValueError(f"unknown profile {profile!r}: use one of {sorted(PROFILES)}")
-    return PROFILES[profile]
 
 
 def resolve(method: str | MethodConfig, profile: str | Profile) -> MethodConfig:

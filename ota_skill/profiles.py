@@ -1,0 +1,68 @@
+"""Training profiles: the scale a method trains at (`python -m ota_skill.train --profile`, `bench --profile`).
+
+A profile overrides scale fields of a method config (`ota_skill.agents.methods.MethodConfig`) and may scale
+its learning rates. `paper` keeps every released setting (40,000 updates, batch 128, width 64, lr 5e-4,
+1-step TD; for a CUDA GPU); `quick` is the CPU profile of the leaderboard (about 2 minutes per task and
+method on 2 cores); `smoke` is seconds of learning, for tests. `describe` writes what a profile changes
+against the released settings, for the leaderboard's budget lines. This module imports nothing heavy, so
+the leaderboard can read it without the simulator.
+"""
+
+from __future__ import annotations
+
+import json
+from dataclasses import dataclass, field
+from importlib import resources
+
+
+@dataclass(frozen=True)
+class Profile:
+    """A training scale: overrides of `MethodConfig` fields plus run settings."""
+
+    name: str
+    """Profile name, recorded in every run."""
+    overrides: dict = field(default_factory=dict)
+    """MethodConfig field -> value at this scale (empty: the method's paper-scale values)."""
+    lr_scale: float = 1.0
+    """Multiplier on the method's learning rates (`nbv_lr`, `nbp_lr`; a rate of 0 stays 0) before `overrides`."""
+    max_demos: int | None = None
+    """Cap on the method's demo count (None: as the method says)."""
+    checkpoint_every: int = 1000
+    """Updates between checkpoints."""
+    log_every: int = 100
+    """Updates between metrics rows."""
+
+
+PROFILES: dict[str, Profile] = {
+    "smoke": Profile("smoke", dict(width=8, latent=4, dense_feats=32, batch_size=4, updates=6, replay_capacity=256,
+                                   replay_ratio=12, warmup=4, augment_every_n=4, occupancy_stride=8,
+                                   occupancy_samples=16),
+                     max_demos=2, checkpoint_every=2, log_every=1),
+    "quick": Profile("quick", dict(width=8, latent=4, batch_size=8, updates=200, replay_capacity=4096,
+                                   replay_ratio=80, warmup=16, augment_every_n=3, occupancy_stride=4,
+                                   occupancy_samples=32),
+                     lr_scale=4.0, checkpoint_every=50, log_every=10),
+    "paper": Profile("paper"),
+}
+"""Training profiles by name (the CLI's `--profile`), smallest first."""
+
+
+def get_profile(profile: str | Profile) -> Profile:
+    """A profile by name from `PROFILES`, or a `Profile` as it is (e.g. a benchmark's variant of one)."""
+    if isinstance(profile, Profile):
+        return profile
+    if profile not in PROFILES:
+        raise ValueError(f"unknown profile {profile!r}: use one of {sorted(PROFILES)}")
+    return PROFILES[profile]
+
+
+def describe(profile: str | Profile) -> str:
+    """What a profile changes against the released settings (`ours.json`), e.g. ``updates 200 (released 40000)``."""
+    p = get_profile(profile)
+    released = json.loads(resources.files("ota_skill").joinpath("baselines", "ours.json").read_text())
+    parts = [f"{k} {v} (released {released[k]})" for k, v in p.overrides.items() if released.get(k) != v]
+    if p.lr_scale != 1.0:
+        parts.insert(0, f"learning rates x{p.lr_scale:g}")
+    if p.max_demos is not None:
+        parts.append(f"at most {p.max_demos} demos")
+    return ", ".join(parts) if parts else "the released settings"
