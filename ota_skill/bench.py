@@ -285,4 +285,8 @@ def run_all(runs: list[Run], args):
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    # Run the importable module's main, so that what Ray pickles (`execute`, `Run`) refers to
+    # `ota_skill.bench`, which its workers can import, not to this `__main__`.
+    from ota_skill.bench import main as _main
+
+    sys.exit(_main())

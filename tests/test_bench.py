@@ -128,3 +128,15 @@ def test_an_evaluation_code_change_re_evaluates_without_retraining(c2f_copy, mon
     assert "code_version" in out and "redo" in out and "retraining" not in out
     assert (run_dir / "checkpoint.safetensors").read_bytes() == checkpoint
     assert c2f_row(args).code_version.endswith("." + "0" * 12)
+
+
+def test_the_cli_runs_the_importable_module(monkeypatch):
+    """`python -m ota_skill.bench` must define its runs in `ota_skill.bench` (Ray workers unpickle them there)."""
+    import runpy
+
+    import ota_skill.bench as bench
+    called = []
+    monkeypatch.setattr(bench, "main", lambda argv=None: called.append(bench) or 0)
+    with pytest.raises(SystemExit) as end:
+        runpy.run_module("ota_skill.bench", run_name="__main__")
+    assert end.value.code == 0 and called == [bench]
