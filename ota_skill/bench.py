@@ -89,11 +89,13 @@ class Run:
 
 
 def device_name() -> str:
-    """The device a row is produced on, in words."""
+    """The device a row is produced on, in words (on a CPU with the torch threads the run used: with
+    ``--executor ray`` each run has one, and as many run side by side as there are cores)."""
     if torch.cuda.is_available():
         return f"cuda: {torch.cuda.get_device_name(0)}"
     import os
-    return f"cpu: {os.cpu_count()} cores"
+    threads = torch.get_num_threads()
+    return f"cpu: {os.cpu_count()} cores, {threads} torch thread{'s' if threads > 1 else ''}"
 
 
 def trained(run: Run, run_dir: Path) -> bool:

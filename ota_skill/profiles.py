@@ -40,7 +40,7 @@ PROFILES: dict[str, Profile] = {
                      max_demos=2, checkpoint_every=2, log_every=1),
     "quick": Profile("quick", dict(width=8, latent=4, batch_size=8, updates=200, replay_capacity=4096,
                                    replay_ratio=80, warmup=16, augment_every_n=3, occupancy_stride=4,
-                                   occupancy_samples=32, n_step=10, l1_lambda=0.1),
+                                   occupancy_samples=32, n_step=10, l1_lambda=0.3),
                      lr_scale=4.0, checkpoint_every=50, log_every=10),
     "paper": Profile("paper"),
 }
