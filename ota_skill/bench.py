@@ -2,8 +2,10 @@
 
 Every (method, task, seed) run is trained with ``ota_skill.train`` under one profile,
 evaluated under the fixed protocol of ``ota_skill.evaluate`` and written as one row of
-``leaderboard/results.csv`` (plus its chosen viewpoints); then the tables and figures are
-regenerated. A run whose row already holds the same run id (a hash of method config, task,
+``leaderboard/results.csv``, its chosen viewpoints and its per-episode records
+(``leaderboard/episodes/<profile>/<run_id>.jsonl``, `ota_skill.episodes`); then the tables and figures
+are regenerated. ``--video`` also films every episode it evaluates (`ota_skill.video`) into
+``<--runs>/videos/<profile>/<task>/<method>/seed<k>/``. A run whose row already holds the same run id (a hash of method config, task,
 seed, profile, episodes, package version, task-code version and training and evaluation code
 versions, `ota_skill.versions`) is not repeated, and training resumes from its checkpoint, so an
 interrupted bench picks up where it stopped. A row of other code or settings is redone, and the plan
@@ -32,18 +34,20 @@ from pathlib import Path
 import torch
 from tqdm import tqdm
 
-from ota_skill import __version__, leaderboard, tasks
+from ota_skill import __version__, episodes, leaderboard, tasks
 from ota_skill.profiles import PROFILES
 from ota_skill.evaluate import evaluate
-from ota_skill.metrics import summarise
+from ota_skill.metrics import PROTOCOL_EPISODES, PROTOCOL_SEEDS, EpisodeRecord, summarise
 from ota_skill.names import KNOWN_METHODS, METHODS, TASKS
 from ota_skill.versions import evaluation_version, row_version
 
-DEFAULT_EPISODES = {"smoke": 2, "quick": 10, "paper": 100}
-"""Evaluation episodes per seed when --episodes is not given (paper: 100 x 3 seeds)."""
-DEFAULT_SEEDS = {"smoke": 1, "quick": 1, "paper": 3}
+DEFAULT_EPISODES = PROTOCOL_EPISODES
+"""Evaluation episodes per seed when --episodes is not given: the profile's protocol (paper: 100 x 3 seeds)."""
+DEFAULT_SEEDS = PROTOCOL_SEEDS
 """Training seeds per (method, task) when --seeds is not given: the paper's 3 on GPUs; one on CPU,
 so that quick's 8 x 8 grid is 64 runs."""
+Recorded = list[tuple[list[EpisodeRecord], str]]
+"""Per results row, its episodes' records and the camera set they were evaluated with."""
 ESTIMATED_SECONDS = {"smoke": 60, "quick": 105, "paper": 6 * 3600}
 """Rough wall time of one run (train + evaluate) per profile, for the plan: smoke and quick on
 2 CPU cores (quick: 47-151 s, 103 s on average, over the 64-run grid at 6418d4f), paper on one GPU
@@ -129,34 +133,46 @@ def differences(saved: dict, current: dict) -> str:
     return ", ".join(parts)
 
 
-def execute(run: Run, runs_root: str, use_wandb: bool = False) -> tuple[list[dict], list[dict]]:
-    """Train (or resume / reuse) and evaluate one run; returns its results and viewpoint rows."""
+def video_dir(root: str | Path, profile: str, task: str, method: str, seed: int) -> Path:
+    """Where `--video` puts the episodes of one (profile, task, method or submission, seed)."""
+    return Path(root) / "videos" / profile / task / method / f"seed{seed}"
+
+
+def execute(run: Run, runs_root: str, use_wandb: bool = False,
+            video: bool = False) -> tuple[list[dict], list[dict], Recorded]:
+    """Train (or resume / reuse) and evaluate one run; returns its results and viewpoint rows and its records."""
     from ota_skill.train import load_policy, resolve, train
     run_dir = run.run_dir(Path(runs_root))
     if not trained(run, run_dir):
         train(run.task, run.method, run.seed, run.profile, run_dir, resume=True, use_wandb=use_wandb, progress=False)
     policy = load_policy(run_dir)
-    records = evaluate(policy, run.task, run.seed, run.episodes)
+    videos = video_dir(runs_root, run.profile, run.task, run.method, run.seed) if video else None
+    records = evaluate(policy, run.task, run.seed, run.episodes, video_dir=videos)
     key = dict(method=run.method, task=run.task, seed=run.seed, profile=run.profile)
     row = leaderboard.result_row(summarise(records), episodes=run.episodes, updates=policy.meta["updates"],
                                  demos=resolve(run.method, run.profile).demos, device=device_name(),
                                  run_id=run.run_id(), code_version=run.code_version(), **key)
-    return [row], leaderboard.viewpoint_rows(records, **key)
+    return [row], leaderboard.viewpoint_rows(records, **key), [(records, policy.camera_set)]
 
 
-def evaluate_submission(folder: str, profile: str, episodes: int, seeds: int, task_filter: list[str] | None):
-    """Rows of a community submission under the benchmark protocol (no training)."""
+def evaluate_submission(folder: str, profile: str, episodes: int, seeds: int, task_filter: list[str] | None,
+                        videos_root: str | Path | None = None) -> tuple[list[dict], list[dict], Recorded]:
+    """Rows, viewpoint rows and records of a community submission under the benchmark protocol (no training);
+    with `videos_root`, every episode is also filmed (`video_dir`)."""
     from ota_skill.submissions import build_policy, read_manifest
     sub = read_manifest(folder)
-    rows, views = [], []
+    rows, views, recorded = [], [], []
     for task in [t for t in sub.tasks if task_filter is None or t in task_filter]:
         for seed in range(seeds):
             policy = build_policy(sub, task)
             env = tasks.make(task, camera_set=sub.camera_set, render_backend="cpu")
             if sub.privileged:
                 policy.bind(env)
-            records = evaluate(policy, task, seed, episodes, env=env)
-            env.close()
+            videos = video_dir(videos_root, profile, task, sub.name, seed) if videos_root is not None else None
+            try:
+                records = evaluate(policy, task, seed, episodes, env=env, video_dir=videos)
+            finally:
+                env.close()
             key = dict(method=sub.name, task=task, seed=seed, profile=profile, submission=True)
             rid = hashlib.sha256(json.dumps([sub.name, task, seed, episodes, sub.weights.read_bytes().hex()])
                                  .encode()).hexdigest()[:12]
@@ -165,7 +181,8 @@ def evaluate_submission(folder: str, profile: str, episodes: int, seeds: int, ta
                                                device=device_name(), run_id=rid, code_version=evaluation_version(),
                                                notes=notes, **key))
             views += leaderboard.viewpoint_rows(records, **key)
-    return rows, views
+            recorded.append((records, sub.camera_set))
+    return rows, views, recorded
 
 
 def plan(args) -> list[Run]:
@@ -204,11 +221,27 @@ def outdated(results: Path, runs: list[Run]) -> list[str]:
     return out
 
 
-def write_rows(results: Path, rows: list[dict], views: list[dict]) -> None:
-    """Upsert one run's result rows, and its viewpoint rows when it chose viewpoints."""
+def write_rows(results: Path, rows: list[dict], views: list[dict], recorded: Recorded) -> None:
+    """Write each row's per-episode records, upsert the result rows (and the viewpoint rows when there are
+    any), then remove the records of the rows they replaced."""
+    for row, (records, camera_set) in zip(rows, recorded, strict=True):
+        episodes.write_records(episodes.records_path(results, row["profile"], row["run_id"]), records,
+                               method=row["method"], task=row["task"], seed=row["seed"],
+                               submission=row["submission"], camera_set=camera_set, profile=row["profile"],
+                               run_id=row["run_id"])
+    replaced = []
+    if results.exists():
+        old = leaderboard.read_results(results)
+        keys = {tuple(r[k] for k in leaderboard.RESULTS_KEY) for r in rows}
+        replaced = [(r.profile, r.run_id) for r in old.itertuples()
+                    if tuple(getattr(r, k) for k in leaderboard.RESULTS_KEY) in keys]
     leaderboard.upsert_rows(results, rows)
     if views:
         leaderboard.upsert_viewpoints(results.with_name("viewpoints.csv"), views)
+    kept = {(r["profile"], r["run_id"]) for r in rows}
+    for profile, run_id in replaced:
+        if (profile, run_id) not in kept:
+            episodes.records_path(results, profile, run_id).unlink(missing_ok=True)
 
 
 def main(argv=None) -> int:
@@ -225,6 +258,8 @@ def main(argv=None) -> int:
     p.add_argument("--submission", help="evaluate a community submission folder instead of training")
     p.add_argument("--results", default="leaderboard/results.csv")
     p.add_argument("--runs", default="runs", help="root of the training run directories")
+    p.add_argument("--video", action="store_true",
+                   help="also film every episode evaluated, into <runs>/videos/<profile>/<task>/<method>/seed<k>/")
     args = p.parse_args(argv)
     if args.episodes is not None and args.episodes < 1:
         p.error("--episodes must be >= 1")
@@ -239,12 +274,13 @@ def main(argv=None) -> int:
     if args.submission:
         from ota_skill.submissions import SubmissionError
         try:
-            rows, views = evaluate_submission(args.submission, args.profile, args.episodes, args.seeds,
-                                              args.tasks.split(",") if args.tasks else None)
+            rows, views, recorded = evaluate_submission(args.submission, args.profile, args.episodes, args.seeds,
+                                                        args.tasks.split(",") if args.tasks else None,
+                                                        args.runs if args.video else None)
         except SubmissionError as e:
             print(f"bench: {e}", file=sys.stderr)
             return 2
-        write_rows(results, rows, views)
+        write_rows(results, rows, views, recorded)
     else:
         if not (args.all or args.tasks or args.methods):
             p.error("say what to run: --all, --tasks and/or --methods, or --submission")
@@ -260,9 +296,12 @@ def main(argv=None) -> int:
               f"estimated {est / 60:.0f} min", flush=True)
         for line in outdated(results, todo):
             print(f"redo (its row is of other code or settings): {line}", flush=True)
+        if args.video and len(todo) < len(runs):
+            print(f"--video films the runs evaluated now; film a finished one with `python -m ota_skill.evaluate "
+                  f"--run {Path(args.runs) / '<profile>/<task>/<method>/seed<k>'} --video <folder>`", flush=True)
         t0 = time.time()
-        for rows, views in tqdm(run_all(todo, args), total=len(todo), desc="runs", unit="run"):
-            write_rows(results, rows, views)
+        for rows, views, recorded in tqdm(run_all(todo, args), total=len(todo), desc="runs", unit="run"):
+            write_rows(results, rows, views, recorded)
         print(f"bench: {len(todo)} runs in {(time.time() - t0) / 60:.1f} min")
     md = leaderboard.render(results, results.parent)
     print(md.read_text().split("\n## ", 2)[1] if "\n## " in md.read_text() else md.read_text())
@@ -273,14 +312,14 @@ def run_all(runs: list[Run], args):
     """Yield each run's rows as it finishes, locally in order or as Ray tasks."""
     if args.executor == "local":
         for run in runs:
-            yield execute(run, args.runs, args.wandb)
+            yield execute(run, args.runs, args.wandb, args.video)
         return
     import ray
     ray.init(address=args.ray_address, ignore_reinit_error=True, log_to_driver=False)
     # a paper run takes one GPU wherever the cluster has them (the driver itself may have none)
     gpus = 1 if args.profile == "paper" and ray.cluster_resources().get("GPU", 0) > 0 else 0
     remote = ray.remote(num_cpus=1, num_gpus=gpus)(execute)
-    pending = [remote.remote(run, str(Path(args.runs).resolve()), args.wandb) for run in runs]
+    pending = [remote.remote(run, str(Path(args.runs).resolve()), args.wandb, args.video) for run in runs]
     while pending:
         ready, pending = ray.wait(pending, num_returns=1)
         yield ray.get(ready[0])

@@ -13,6 +13,9 @@ Conventions shared by all metrics, where the paper leaves room:
   paper's Random baseline (mostly execution failures, yet NI 9.49 of EL 9.72).
 - "Interaction" at a step means a task object or joint moved beyond the task's interaction
   threshold during that act step (decided by the evaluator, stored in `interacted`).
+
+Beyond the paper, `LOOKING` says what looking cost: camera travel on the viewpoint sphere, views
+per episode and per success, and how much of its target the view an act step was chosen from showed.
 """
 from dataclasses import asdict, dataclass
 import math
@@ -29,7 +32,15 @@ EXECUTOR_STATUSES: tuple[str, ...] = ("reached", "ik_failed", "not_reached", "ou
 contact) is recorded, and the episode goes on unless the env executes strictly."""
 
 METRICS: tuple[str, ...] = ("sr", "el", "ef", "to", "fi", "ni", "assig", "assig_max", "aiig", "aiig_max")
-"""Keys of `summarise`, in the paper's order (also the leaderboard's metric columns)."""
+"""The paper's metrics, in its order: keys of `summarise` and the leaderboard's first metric columns."""
+
+LOOKING: tuple[str, ...] = ("travel", "views", "views_per_success", "visibility")
+"""What looking costs (not in the paper): further keys of `summarise` and leaderboard columns."""
+
+PROTOCOL_EPISODES: dict[str, int] = {"smoke": 2, "quick": 10, "paper": 100}
+"""Evaluation episodes per seed of each profile's protocol (paper Sec. V: 100 per seed)."""
+PROTOCOL_SEEDS: dict[str, int] = {"smoke": 1, "quick": 1, "paper": 3}
+"""Training seeds per (method, task) of each profile's protocol: the paper's 3 on GPUs, one on CPU (`bench`)."""
 
 
 @dataclass(frozen=True)
@@ -54,17 +65,37 @@ class EpisodeRecord:
     """Per step: entropy of that step's ROI seen from the episode's initial viewpoint; empty when not measured."""
     viewpoints: tuple[tuple[float, float], ...] = ()
     """Per step: chosen camera (theta, phi) in radians, world frame; empty for fixed cameras."""
+    env_seed: int | None = None
+    """The environment seed of the episode (`evaluate.eval_seeds`); None when not recorded."""
+    initial_viewpoint: tuple[float, ...] = ()
+    """The camera (theta, phi) in radians at reset, where `camera_travel` starts; empty when not recorded."""
+    targets: tuple[tuple[float, ...], ...] = ()
+    """Per step: the gripper target sent to the env, [x, y, z (m), qw, qx, qy, qz, gripper_open], world frame."""
+    position_errors: tuple[float, ...] = ()
+    """Per step: distance (m) from the tool to its target after the act phase."""
+    rotation_errors: tuple[float, ...] = ()
+    """Per step: angle (rad) from the tool's orientation to its target's (or its symmetric twin's) after the act."""
+    rewards: tuple[float, ...] = ()
+    """Per step: the env's reward of the act phase (the task reward, 1 on success)."""
+    waypoints: tuple[str, ...] = ()
+    """Per step: the demo waypoint (`Keyframe.name`) the episode had not reached yet: its phase of the task."""
+    target_objects: tuple[str, ...] = ()
+    """Per step: the task object that waypoint acts on (`ota_skill.visibility`); empty exactly when `waypoints` is."""
+    visibility: tuple[float, ...] = ()
+    """Per step: share of the target object's pixels visible in the view the act was chosen from, 0..1."""
 
     def __post_init__(self) -> None:
-        for name in ("statuses", "interacted", "entropy_before", "entropy_after", "entropy_initial"):
+        for name in _PER_STEP + ("initial_viewpoint",):
             object.__setattr__(self, name, tuple(getattr(self, name)))
-        object.__setattr__(self, "viewpoints", tuple(tuple(v) for v in self.viewpoints))
+        for name in ("viewpoints", "targets"):
+            object.__setattr__(self, name, tuple(tuple(v) for v in getattr(self, name)))
         _validate(self)
 
     def to_dict(self) -> dict:
         """Plain JSON-ready dict (tuples become lists)."""
         d = asdict(self)
-        d["viewpoints"] = [list(v) for v in self.viewpoints]
+        for name in ("viewpoints", "targets"):
+            d[name] = [list(v) for v in getattr(self, name)]
         return {k: list(v) if isinstance(v, tuple) else v for k, v in d.items()}
 
     @classmethod
@@ -77,6 +108,11 @@ class EpisodeRecord:
             return cls(**d)
         except TypeError as e:
             raise ValueError(f"EpisodeRecord: {e}") from None
+
+
+_PER_STEP = ("statuses", "interacted", "entropy_before", "entropy_after", "entropy_initial", "viewpoints",
+             "targets", "position_errors", "rotation_errors", "rewards", "waypoints", "target_objects", "visibility")
+"""`EpisodeRecord` fields with one entry per act step (or none, where not measured)."""
 
 
 def _validate(r: EpisodeRecord) -> None:
@@ -97,7 +133,7 @@ def _validate(r: EpisodeRecord) -> None:
     for name in ("statuses", "interacted"):
         if len(getattr(r, name)) != r.length:
             fail(f"{name} has {len(getattr(r, name))} entries for length {r.length}")
-    for name in ("entropy_before", "entropy_after", "entropy_initial", "viewpoints"):
+    for name in _PER_STEP[2:]:
         if len(getattr(r, name)) not in (0, r.length):
             fail(f"{name} has {len(getattr(r, name))} entries; expected 0 or length {r.length}")
     if bool(r.entropy_before) != bool(r.entropy_after):
@@ -113,6 +149,26 @@ def _validate(r: EpisodeRecord) -> None:
             fail(f"{name} must hold finite numbers")
     if any(len(v) != 2 or not all(_finite(x) for x in v) for v in r.viewpoints):
         fail("viewpoints must be finite (theta, phi) pairs")
+    if r.env_seed is not None and (isinstance(r.env_seed, bool) or not isinstance(r.env_seed, int) or r.env_seed < 0):
+        fail(f"env_seed must be None or an int >= 0, got {r.env_seed!r}")
+    if r.initial_viewpoint and (len(r.initial_viewpoint) != 2 or not all(map(_finite, r.initial_viewpoint))):
+        fail(f"initial_viewpoint must be empty or a finite (theta, phi) pair, got {r.initial_viewpoint!r}")
+    if r.initial_viewpoint and not r.viewpoints:
+        fail("initial_viewpoint is given but no viewpoints: a fixed camera has neither")
+    if any(len(t) != 8 or not all(_finite(x) for x in t) for t in r.targets):
+        fail("targets must be finite 8-vectors [x, y, z, qw, qx, qy, qz, gripper_open]")
+    for name in ("position_errors", "rotation_errors"):
+        if any(not _finite(x) or x < 0 for x in getattr(r, name)):
+            fail(f"{name} must hold finite numbers >= 0")
+    if any(not _finite(x) for x in r.rewards):
+        fail("rewards must hold finite numbers")
+    for name in ("waypoints", "target_objects"):
+        if any(not isinstance(x, str) or not x for x in getattr(r, name)):
+            fail(f"{name} must hold non-empty names")
+    if bool(r.waypoints) != bool(r.target_objects):
+        fail("waypoints and target_objects must both be given or both be empty")
+    if any(not _finite(x) or not 0 <= x <= 1 for x in r.visibility):
+        fail("visibility must hold shares in [0, 1]")
 
 
 def _finite(x: object) -> bool:
@@ -129,33 +185,32 @@ def _mean(values: list[float]) -> float:
 
 def success_rate(records: list[EpisodeRecord]) -> float:
     """SR: fraction of episodes that succeed."""
-    return _mean([float(r.success) for r in records])
+    return _mean(episode_values("sr", records))
 
 
 def episode_length(records: list[EpisodeRecord]) -> float:
     """EL: mean act steps per episode, a failed episode counting `MAX_STEPS` (paper Table II)."""
-    return _mean([float(r.length if r.success else MAX_STEPS) for r in records])
+    return _mean(episode_values("el", records))
 
 
 def execution_failure_rate(records: list[EpisodeRecord]) -> float:
     """EF: fraction of episodes ended by an invalid action (an execution failure)."""
-    return _mean([float(r.end == "execution_failure") for r in records])
+    return _mean(episode_values("ef", records))
 
 
 def timeout_rate(records: list[EpisodeRecord]) -> float:
     """TO: fraction of episodes that used all `MAX_STEPS` steps without success."""
-    return _mean([float(r.end == "timeout") for r in records])
+    return _mean(episode_values("to", records))
 
 
 def first_interaction(records: list[EpisodeRecord]) -> float:
     """FI: mean 1-based index of the first interacting step; `MAX_STEPS` when none interacted."""
-    return _mean([float(r.interacted.index(True) + 1 if any(r.interacted) else MAX_STEPS) for r in records])
+    return _mean(episode_values("fi", records))
 
 
 def non_interactive_steps(records: list[EpisodeRecord]) -> float:
     """NI: mean non-interactive steps per episode, a failed episode's untaken steps counting as such."""
-    padding = [0 if r.success else MAX_STEPS - r.length for r in records]
-    return _mean([float(r.interacted.count(False) + p) for r, p in zip(records, padding)])
+    return _mean(episode_values("ni", records))
 
 
 def _episode_gains(records: list[EpisodeRecord], reference: str) -> list[float] | None:
@@ -181,13 +236,12 @@ def assig(records: list[EpisodeRecord]) -> float:
     episodes carry no entropies; for a fixed camera the evaluator records before == after,
     which gives the paper's 0.
     """
-    gains = _episode_gains(records, "entropy_before")
-    return math.nan if gains is None else _mean(gains)
+    return _mean_or_nan(episode_values("assig", records))
 
 
 def assig_max(records: list[EpisodeRecord]) -> float:
     """Largest single-episode term of ASSIG (our reading of Table III's "max"); NaN when unmeasured."""
-    gains = _episode_gains(records, "entropy_before")
+    gains = episode_values("assig", records)
     return math.nan if gains is None else max(gains)
 
 
@@ -200,23 +254,103 @@ def aiig(records: list[EpisodeRecord]) -> float:
     averaged over episodes, like ASSIG. NaN when `entropy_initial` was not measured (the
     paper's N/A for the wrist and multi-camera methods).
     """
-    gains = _episode_gains(records, "entropy_initial")
-    return math.nan if gains is None else _mean(gains)
+    return _mean_or_nan(episode_values("aiig", records))
 
 
 def aiig_max(records: list[EpisodeRecord]) -> float:
     """Largest single-episode term of AIIG (our reading of Table III's "max"); NaN when unmeasured."""
-    gains = _episode_gains(records, "entropy_initial")
+    gains = episode_values("aiig", records)
     return math.nan if gains is None else max(gains)
 
 
-_METRIC_FUNCTIONS = dict(zip(METRICS, (success_rate, episode_length, execution_failure_rate, timeout_rate,
-                                       first_interaction, non_interactive_steps,
-                                       assig, assig_max, aiig, aiig_max)))
+def great_circle(a: tuple[float, float], b: tuple[float, float]) -> float:
+    """Angle (rad) between two viewpoints (theta from +z, phi from +x; radians) seen from the sphere's centre."""
+    def unit(v: tuple[float, float]) -> tuple[float, float, float]:
+        return math.sin(v[0]) * math.cos(v[1]), math.sin(v[0]) * math.sin(v[1]), math.cos(v[0])
+    u, w = unit(a), unit(b)
+    cross = (u[1] * w[2] - u[2] * w[1], u[2] * w[0] - u[0] * w[2], u[0] * w[1] - u[1] * w[0])
+    return math.atan2(math.hypot(*cross), sum(x * y for x, y in zip(u, w)))
+
+
+def camera_travel(records: list[EpisodeRecord]) -> float:
+    """Mean camera travel per episode (deg of arc on the viewpoint sphere; times its radius: metres).
+
+    The great-circle path through the episode's viewpoints in order, from `initial_viewpoint` where
+    recorded (the reset view; the paper grid's theta 35, phi 0 deg) or else from the first chosen one.
+    NaN for fixed cameras (no viewpoints; the wrist camera's motion with the arm is not counted).
+    """
+    return _mean_or_nan(episode_values("travel", records))
+
+
+def views(records: list[EpisodeRecord]) -> float:
+    """Views per episode: one per act step taken (the active camera's chosen view, or the fixed cameras' images)."""
+    return _mean(episode_values("views", records))
+
+
+def views_per_success(records: list[EpisodeRecord]) -> float:
+    """Views spent per success: all episodes' views (`views`) over their successes; NaN without a success."""
+    successes = sum(r.success for r in records)
+    return sum(episode_values("views", records)) / successes if successes else math.nan
+
+
+def target_visibility(records: list[EpisodeRecord]) -> float:
+    """Mean over episodes of the mean `visibility` of their act steps (1: every target in full view); NaN unmeasured."""
+    return _mean_or_nan(episode_values("visibility", records))
+
+
+def episode_values(metric: str, records: list[EpisodeRecord]) -> list[float] | None:
+    """Per episode, the term whose mean over episodes is `metric` (one of `EPISODE_METRICS`); None if unmeasured.
+
+    The inputs of the leaderboard's bootstrap intervals: every metric but the maxima and
+    `views_per_success` (a ratio) is such a mean.
+    """
+    records = list(records)
+    if not records:
+        raise ValueError("no episode records")
+    if metric in ("assig", "aiig"):
+        return _episode_gains(records, "entropy_before" if metric == "assig" else "entropy_initial")
+    if metric in ("travel", "visibility"):
+        field = "viewpoints" if metric == "travel" else "visibility"
+        measured = [bool(getattr(r, field)) for r in records]
+        if not any(measured):
+            return None
+        if not all(measured):
+            raise ValueError(f"{field} recorded in some episodes but not others")
+        if metric == "visibility":
+            return [sum(r.visibility) / len(r.visibility) for r in records]
+        paths = [(r.initial_viewpoint,) * bool(r.initial_viewpoint) + r.viewpoints for r in records]
+        return [math.degrees(sum(great_circle(a, b) for a, b in zip(p, p[1:]))) for p in paths]
+    terms = {
+        "sr": lambda r: float(r.success),
+        "el": lambda r: float(r.length if r.success else MAX_STEPS),
+        "ef": lambda r: float(r.end == "execution_failure"),
+        "to": lambda r: float(r.end == "timeout"),
+        "fi": lambda r: float(r.interacted.index(True) + 1 if any(r.interacted) else MAX_STEPS),
+        "ni": lambda r: float(r.interacted.count(False) + (0 if r.success else MAX_STEPS - r.length)),
+        "views": lambda r: float(r.length),
+    }
+    if metric not in terms:
+        raise ValueError(f"{metric!r} is not a per-episode mean; use one of {EPISODE_METRICS}")
+    return [terms[metric](r) for r in records]
+
+
+EPISODE_METRICS: tuple[str, ...] = ("sr", "el", "ef", "to", "fi", "ni", "assig", "aiig", "travel", "views",
+                                    "visibility")
+"""Metrics that are a mean over episodes of a per-episode term (`episode_values`)."""
+
+
+def _mean_or_nan(values: list[float] | None) -> float:
+    """Mean over episodes, NaN when the quantity was not measured (None)."""
+    return math.nan if values is None else _mean(values)
+
+
+_METRIC_FUNCTIONS = dict(zip(METRICS + LOOKING, (
+    success_rate, episode_length, execution_failure_rate, timeout_rate, first_interaction, non_interactive_steps,
+    assig, assig_max, aiig, aiig_max, camera_travel, views, views_per_success, target_visibility)))
 
 
 def summarise(records: list[EpisodeRecord]) -> dict[str, float]:
-    """Every metric of `METRICS` over one seed's episodes."""
+    """Every metric of `METRICS` and `LOOKING` over one seed's episodes."""
     records = list(records)
     if not all(isinstance(r, EpisodeRecord) for r in records):
         raise ValueError("summarise expects EpisodeRecord objects")
@@ -224,7 +358,7 @@ def summarise(records: list[EpisodeRecord]) -> dict[str, float]:
 
 
 def aggregate(per_seed: list[dict[str, float]]) -> dict[str, dict[str, float]]:
-    """Mean and population std (ddof 0) over seeds of each metric: {metric: {"mean", "std"}}."""
+    """Mean and population std (ddof 0) over seeds of each metric of `METRICS`: {metric: {"mean", "std"}}."""
     if not per_seed:
         raise ValueError("aggregate needs at least one seed")
     if missing := [m for m in METRICS if any(m not in s for s in per_seed)]:
