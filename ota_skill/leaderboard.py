@@ -579,13 +579,15 @@ def _row_values(row, metric: str, records: dict[str, list[EpisodeRecord]]) -> np
     n = int(row.episodes)
     if metric in _BINARY:
         k = round(getattr(row, metric) * n)
+        if abs(getattr(row, metric) * n - k) > 1e-6:  # not a count of episodes: the row is not a plain rate
+            return None
         return np.concatenate([np.ones(k), np.zeros(n - k)])
     if metric == "el" and row.sr == 0:
         return np.full(n, float(MAX_STEPS))
     return None
 
 
-def _cell(rows: pd.DataFrame, metric: str, records: dict[str, list[EpisodeRecord]]) -> _Cell:
+def _task_cell(rows: pd.DataFrame, metric: str, records: dict[str, list[EpisodeRecord]]) -> _Cell:
     """The cell of one method's rows (one per seed) of one task."""
     values = [_row_values(r, metric, records) for r in rows.itertuples()]
     profile = rows.profile.iloc[0]
@@ -599,7 +601,7 @@ def _method_cells(df: pd.DataFrame, method: str, sub: bool, metric: str,
                   records: dict[str, list[EpisodeRecord]]) -> dict[str, _Cell]:
     """Task -> cell of one method (tasks in `TASKS` order)."""
     rows = df[(df.method == method) & (df.submission == sub)]
-    return {t: _cell(rows[rows.task == t], metric, records) for t in TASKS if (rows.task == t).any()}
+    return {t: _task_cell(rows[rows.task == t], metric, records) for t in TASKS if (rows.task == t).any()}
 
 
 def _interval_name(method: str, sub: bool, profile: str, metric: str, tasks: Iterable[str]) -> str:

@@ -23,8 +23,9 @@ PACKAGE_ROOT = Path(__file__).resolve().parent
 """The `ota_skill` package folder, which the module lists below are relative to."""
 TRAINING_CODE: tuple[str, ...] = ("agents", "train.py", "vision")
 """What a training run depends on beyond its demos: the agents, the trainer and the perception."""
-EVALUATION_CODE: tuple[str, ...] = ("evaluate.py", "metrics.py", "vision")
-"""What a results row depends on beyond the trained policy: the protocol, the metrics and the ROI entropy."""
+EVALUATION_CODE: tuple[str, ...] = ("evaluate.py", "metrics.py", "visibility.py", "vision")
+"""What a results row depends on beyond the trained policy: the protocol, the metrics, the target's visibility
+and the ROI entropy."""
 DIGITS = 12
 """Hex digits of each version."""
 

@@ -8,8 +8,9 @@ from pathlib import Path
 import pandas as pd
 import pytest
 
+from ota_skill import episodes
 from ota_skill import leaderboard as lb
-from ota_skill.metrics import METRICS, EpisodeRecord
+from ota_skill.metrics import LOOKING, METRICS, EpisodeRecord, summarise
 from ota_skill.names import TASKS
 
 
@@ -19,11 +20,35 @@ REPO = Path(__file__).resolve().parents[1]
 
 
 def row(method="ours", task="press_switch", seed=0, sr=0.5, **changes) -> dict:
-    """A valid results row; `changes` overrides any column."""
-    summary = {**dict.fromkeys(METRICS, 0.1), "sr": sr, "el": 5.0, "fi": 2.0, "ni": 3.0, "ef": 0.2, "to": 0.3}
-    r = lb.result_row(summary, method=method, task=task, seed=seed, profile="quick", episodes=5, updates=100,
+    """A valid results row of 10 episodes without the looking columns (as rows before schema 3); `changes`
+    overrides any column."""
+    summary = {**dict.fromkeys(METRICS, 0.1), **dict.fromkeys(LOOKING, math.nan), "sr": sr, "el": 5.0, "fi": 2.0,
+               "ni": 3.0, "ef": 0.2, "to": 0.3}
+    r = lb.result_row(summary, method=method, task=task, seed=seed, profile="quick", episodes=10, updates=100,
                       demos=30, device="cpu", run_id=f"{method}__{task}__{seed}", code_version=CODE_VERSION)
     return {**r, **changes}
+
+
+def episode(success: bool, length: int, viewpoints=((0.6, 0.0),), visibility=1.0) -> EpisodeRecord:
+    """A recorded episode: a success in `length` steps or a timeout, the camera at `viewpoints` (cycled) from a
+    reset view at the last of them."""
+    end = "success" if success else "timeout"
+    length = length if success else 10
+    return EpisodeRecord(success=success, length=length, end=end, statuses=["reached"] * length,
+                         interacted=[True] * length, viewpoints=[viewpoints[t % len(viewpoints)] for t in range(length)],
+                         initial_viewpoint=viewpoints[-1], visibility=[visibility] * length)
+
+
+def recorded_row(results: Path, records: list[EpisodeRecord], method="ours", task="press_switch", seed=0,
+                 **changes) -> dict:
+    """The results row of `records` (written to its records file beside `results`)."""
+    r = {**lb.result_row(summarise(records), method=method, task=task, seed=seed, profile="quick",
+                         episodes=len(records), updates=100, demos=30, device="cpu",
+                         run_id=f"{method}{task}{seed}"[:12], code_version=CODE_VERSION), **changes}
+    episodes.write_records(episodes.records_path(results, "quick", r["run_id"]), records, method=method, task=task,
+                           seed=seed, submission=r["submission"], camera_set="active", profile="quick",
+                           run_id=r["run_id"])
+    return r
 
 
 def temp_files(folder: Path) -> list[Path]:
@@ -108,6 +133,27 @@ def test_a_schema_1_file_is_read_and_its_rows_kept_verbatim_when_upgraded(tmp_pa
     assert new.code_version[~new.run_id.isin(old.run_id)].tolist() == [CODE_VERSION]
 
 
+def test_a_schema_2_file_is_read_with_the_looking_columns_empty_and_upgraded(tmp_path):
+    path = tmp_path / "results.csv"
+    lb.upsert_rows(path, [row(), row(seed=1)])
+    old = pd.read_csv(path, dtype=str, keep_default_na=False).drop(columns=list(LOOKING))
+    assert tuple(old.columns) == lb.RESULTS_LAYOUTS[2]
+    old.to_csv(path, index=False)
+    kept = [ln for ln in lines(path)[1:] if "__1," in ln]
+    assert lb.read_results(path).views.isna().all()
+    lb.upsert_rows(path, [row(seed=0, views=4.0)])
+    assert lines(path)[0].split(",") == list(lb.RESULTS_LAYOUTS[3])
+    new = lb.read_results(path)
+    assert new.views.tolist()[0] == 4.0 and math.isnan(new.views.tolist()[1])
+    assert len(kept) == 1 and lb.read_results(path).seed.tolist() == [0, 1]
+
+
+def test_result_row_needs_every_metric():
+    with pytest.raises(lb.LeaderboardError, match="lacks"):
+        lb.result_row(dict.fromkeys(METRICS, 0.1), method="ours", task="press_switch", seed=0, profile="quick",
+                      episodes=1, updates=0, demos=0, device="cpu", run_id="x", code_version=CODE_VERSION)
+
+
 def test_a_file_of_an_unknown_layout_names_its_columns(tmp_path):
     path = tmp_path / "results.csv"
     lb.upsert_rows(path, [row()])
@@ -146,7 +192,7 @@ def test_truncated_row_is_reported(tmp_path):
     lb.upsert_rows(path, [row(), row(seed=1)])
     text = path.read_text()
     path.write_text(text[: text.rindex(",ours__")])  # the last row loses its trailing fields
-    with pytest.raises(lb.LeaderboardError, match="row 2 has 22 fields, the header 25"):
+    with pytest.raises(lb.LeaderboardError, match="row 2 has 26 fields, the header 29"):
         lb.read_results(path)
 
 
@@ -241,13 +287,13 @@ def test_paper_tables_agree_with_each_other():
 
 @pytest.fixture
 def board(tmp_path):
-    """A tiny results.csv + viewpoints.csv: ours (2 seeds, 2 tasks), C2F front, a submission."""
+    """A tiny results.csv + viewpoints.csv: ours (2 seeds, 2 tasks), C2F front, a submission; no records."""
     results = tmp_path / "leaderboard" / "results.csv"
     lb.upsert_rows(results, [
         row(seed=0, sr=0.7), row(seed=1, sr=0.9),
         row(task="open_drawer", seed=0, sr=0.4), row(task="open_drawer", seed=1, sr=0.6),
         row(method="c2f_front", sr=0.5, assig=0.0, assig_max=0.0, aiig=math.nan, aiig_max=math.nan),
-        row(method="my_policy", sr=0.25, submission=True),
+        row(method="my_policy", sr=0.2, submission=True),
     ])
     ep = EpisodeRecord(success=True, length=1, end="success", statuses=["reached"], interacted=[True],
                        viewpoints=[(0.5, 0.25)])
@@ -263,27 +309,167 @@ def table_rows(md: str, title: str) -> list[list[str]]:
             if ln.startswith("|") and not ln.startswith("| ---")]
 
 
+def labelled(table: list[list[str]]) -> dict[tuple[str, str], list[str]]:
+    """Rows by (method, source); a paper row has the method of the row above it."""
+    return {(r[0] or prev[0], r[1]): r for prev, r in zip([table[0]] + table, table)}
+
+
+def interval(cell: str) -> tuple[float, float]:
+    """The [low, high] of a cell."""
+    low, high = cell.split("[", 1)[1].split("]", 1)[0].split(", ")
+    return float(low), float(high)
+
+
 def test_render_tables(board):
     md = lb.render(board, board.parent).read_text()
     assert "## Profile `quick`" in md
-    assert "profile `quick` · updates 100 · demos 30 · training seeds 0/1 · episodes 5 per seed · device cpu · †" in md
+    assert "profile `quick` · updates 100 · demos 30 · training seeds 0/1 · episodes 10 per seed · device cpu · †" in md
     t1 = table_rows(md, "Table I")
-    assert t1[0] == ["Method", "Source", "Open Drawer", "Press Switch", "On Average"]
-    by_label = {(r[0] or prev[0], r[1]): r for prev, r in zip([t1[0]] + t1, t1)}
-    assert by_label[("C2F (front)", "measured")][2:] == ["–", "0.50 ± 0.00", "0.50 ± 0.00"]
-    assert by_label[("C2F (front)", "paper")][2:] == ["0.37 ± 0.04", "0.86 ± 0.06", "0.50 ± 0.30"]
-    # ours: open drawer (0.4, 0.6), press switch (0.7, 0.9); average over the two task means 0.5 and 0.8
-    assert by_label[("Ours (active)", "measured")][2:] == ["0.50 ± 0.10", "0.80 ± 0.10", "0.65 ± 0.15"]
-    assert by_label[("Ours (active)", "paper")][2:] == ["0.50 ± 0.03", "0.85 ± 0.03", "0.76 ± 0.15"]
-    assert by_label[("my_policy †", "measured")][2:] == ["–", "0.25 ± 0.00", "0.25 ± 0.00"]
+    assert t1[0] == ["Method", "Source", "Open Drawer", "Press Switch", "On Average", "Rank"]
+    by_label = labelled(t1)
+    c2f = by_label[("C2F (front)", "measured")]
+    assert c2f[2] == "–" and c2f[3].startswith("0.50 [") and c2f[3].endswith("] (10×1)")
+    assert c2f[4].startswith("0.50 [") and c2f[4].endswith("(1 task) ‡") and c2f[5] == "–"  # not on every task
+    low, high = interval(c2f[3])
+    assert 0.1 <= low < 0.5 < high <= 0.9  # 5 of 10: bootstrapped from the count, no records needed
+    assert by_label[("C2F (front)", "paper")][2:] == ["0.37 ± 0.04", "0.86 ± 0.06", "0.50 ± 0.30", ""]
+    # ours: open drawer (0.4, 0.6), press switch (0.7, 0.9) over 2 seeds; average over the two task means 0.5 and 0.8
+    ours = by_label[("Ours (active)", "measured")]
+    assert [c.split(" [")[0] for c in ours[2:5]] == ["0.50", "0.80", "0.65"]
+    assert ours[2].endswith("(10×2)") and ours[3].endswith("(10×2)") and ours[4].endswith("(2 tasks)")
+    assert ours[5] == "1" and interval(ours[3])[0] < 0.8 < interval(ours[3])[1]
+    assert by_label[("Ours (active)", "paper")][2:] == ["0.50 ± 0.03", "0.85 ± 0.03", "0.76 ± 0.15", ""]
+    sub = by_label[("my_policy †", "measured")]
+    assert sub[2] == "–" and sub[3].startswith("0.20 [") and sub[4].endswith("‡") and sub[5] == "–"
     assert ("my_policy †", "paper") not in by_label
-    t2 = table_rows(md, "Table II")
-    assert t2[1][2:] == ["–", "5.00 ± 0.00", "5.00 ± 0.00"] and t2[2][4] == "6.80 ± 2.20"
+    t2 = table_rows(md, "Table II")  # EL of rows with successes and no records: no interval
+    assert t2[1][2:] == ["–", "5.00 (10×1)", "5.00 ± 0.00 (1 task) ‡", "–"]
+    assert t2[2][4] == "6.80 ± 2.20"
+    assert labelled(t2)[("Ours (active)", "measured")][2:] == ["5.00 ± 0.00 (10×2)", "5.00 ± 0.00 (10×2)",
+                                                               "5.00 ± 0.00 (2 tasks)", "1"]
     t3 = table_rows(md, "Table III")
-    assert t3[1] == ["C2F (front)", "measured", "0.0% / 0.0%", "N/A", "2.00 ± 0.00", "3.00 ± 0.00"]
-    assert t3[2] == ["", "paper", "0.0% / 0.0%", "0.0% / 0.0%", "3.41 ± 2.28", "4.17 ± 2.74"]
-    assert t3[4] == ["", "paper", "3.5% / 6.9%", "6.8% / 25.1%", "1.64 ± 0.61", "2.15 ± 1.03"]
+    assert t3[0][2] == "Episodes×seeds"
+    assert t3[1] == ["C2F (front)", "measured", "10×1 (1 task) ‡", "0.0% / 0.0%", "N/A", "2.00 ± 0.00", "3.00 ± 0.00"]
+    assert t3[2] == ["", "paper", "", "0.0% / 0.0%", "0.0% / 0.0%", "3.41 ± 2.28", "4.17 ± 2.74"]
+    assert t3[4] == ["", "paper", "", "3.5% / 6.9%", "6.8% / 25.1%", "1.64 ± 0.61", "2.15 ± 1.03"]
+    assert "No row of this profile carries these columns yet" in md.split("### What looking costs", 1)[1]
     assert "### Ablation" not in md and "### Demo count" not in md
+
+
+def test_known_intervals_marks_and_ranks(tmp_path):
+    results = tmp_path / "results.csv"
+    lb.upsert_rows(results, [row(method="ours", sr=0.0, el=10.0), row(method="bc_active", sr=0.1),
+                             row(method="oracle", sr=1.0, el=3.0), row(method="c2f_front", sr=0.6, episodes=5),
+                             row(method="c2f_wrist", sr=0.25)])
+    t1 = labelled(table_rows(lb.render(results, tmp_path).read_text(), "Table I"))
+    assert t1[("Ours (active)", "measured")][2:] == ["0.00 [0.00, 0.00] (10×1)", "0.00 [0.00, 0.00] (1 task)", "3"]
+    assert t1[("BC (active)", "measured")][2:] == ["0.10 [0.00, 0.30] (10×1)", "0.10 [0.00, 0.30] (1 task)", "2"]
+    assert t1[("Oracle (full views)", "measured")][2:] == ["1.00 [1.00, 1.00] (10×1)", "1.00 [1.00, 1.00] (1 task)",
+                                                           "1"]
+    c2f = t1[("C2F (front)", "measured")]  # 5 episodes, fewer than quick's 10: marked, not ranked
+    assert c2f[2].endswith("(5×1) ‡") and c2f[3].endswith("(1 task) ‡") and c2f[4] == "–"
+    assert t1[("C2F (wrist)", "measured")][2] == "0.25 (10×1)"  # 2.5 of 10 episodes is no count: no interval
+    t2 = labelled(table_rows(lb.render(results, tmp_path).read_text(), "Table II"))
+    assert t2[("Ours (active)", "measured")][2] == "10.00 [10.00, 10.00] (10×1)"  # no success: every episode is 10
+    assert t2[("Oracle (full views)", "measured")][4] == "1" and t2[("Ours (active)", "measured")][4] == "3"
+
+
+@pytest.fixture
+def recorded(tmp_path):
+    """results.csv whose rows have per-episode records: ours (3 of 10 succeed in 2 steps) and c2f_front (0 of 10)."""
+    results = tmp_path / "lb" / "results.csv"
+    r = math.radians
+    ours = [episode(True, 2, viewpoints=((r(35), r(90)), (r(35), 0.0)), visibility=0.5)] * 3 + \
+        [episode(False, 10, viewpoints=((r(35), r(90)), (r(35), 0.0)), visibility=0.5)] * 7
+    fixed = [EpisodeRecord(**{**episode(False, 10).__dict__, "viewpoints": (), "initial_viewpoint": ()})] * 10
+    lb.upsert_rows(results, [recorded_row(results, ours), recorded_row(results, fixed, method="c2f_front")])
+    return results
+
+
+def test_records_give_the_intervals_and_the_looking_table(recorded):
+    md = lb.render(recorded, recorded.parent).read_text()
+    t1, t2 = labelled(table_rows(md, "Table I")), labelled(table_rows(md, "Table II"))
+    ours_sr, ours_el = t1[("Ours (active)", "measured")][2], t2[("Ours (active)", "measured")][2]
+    assert ours_sr.startswith("0.30 [") and ours_el.startswith("7.60 [")  # EL: (3 * 2 + 7 * 10) / 10
+    low, high = interval(ours_el)
+    assert 2.0 <= low < 7.6 < high <= 10.0
+    looking = {r[0]: r for r in table_rows(md, "What looking costs")}
+    assert looking["Method"][1:] == ["Camera travel (deg / episode)", "Views / episode", "Views per success",
+                                     "Target visibility", "Episodes×seeds"]
+    # every view is 90 deg of longitude from the last at theta 35 deg (the first from the reset view):
+    # 2 asin(sin 35 sin 45) = 47.9 deg of arc; a success takes 2 views, a timeout 10
+    leg = math.degrees(2 * math.asin(math.sin(math.radians(35)) * math.sin(math.radians(45))))
+    ours = looking["Ours (active)"]
+    low, high = interval(ours[1])
+    assert ours[1].startswith(f"{(3 * 2 + 7 * 10) * leg / 10:.0f} [") and round(2 * leg) <= low < high <= round(10 * leg)
+    assert ours[2].startswith("7.60 [") and ours[3] == f"{(3 * 2 + 7 * 10) / 3:.1f}"
+    assert ours[4] == "0.50 [0.50, 0.50]" and ours[5] == "10×1 (1 task)"
+    assert looking["C2F (front)"][1:] == ["N/A", "10.00 [10.00, 10.00]", "no success", "1.00 [1.00, 1.00]",
+                                          "10×1 (1 task)"]
+    assert (recorded.parent / "figures" / "looking_quick.png").exists()
+    data = pd.read_csv(recorded.parent / "figures" / "looking_quick.csv")
+    assert len(data[(data.method == "Ours (active)") & (data.quantity == "travel")]) == 10
+    assert len(data[(data.method == "Ours (active)") & (data.quantity == "visibility")]) == 3 * 2 + 7 * 10
+
+
+def test_sr_intervals_are_the_same_without_records(recorded):
+    with_records = table_rows(lb.render(recorded, recorded.parent).read_text(), "Table I")
+    for f in (recorded.parent / "episodes").rglob("*.jsonl"):
+        f.unlink()
+    without = lb.render(recorded, recorded.parent).read_text()
+    assert table_rows(without, "Table I") == with_records  # rebuilt exactly from the count of successes
+    assert labelled(table_rows(without, "Table II"))[("Ours (active)", "measured")][2] == "7.60 (10×1)"
+    assert not (recorded.parent / "figures" / "looking_quick.png").exists()  # removed: no records any more
+
+
+def test_records_that_contradict_their_row_are_refused(recorded):
+    df = pd.read_csv(recorded, dtype=str, keep_default_na=False)
+    df.loc[df.method == "ours", "sr"] = "0.4"
+    df.to_csv(recorded, index=False)
+    with pytest.raises(lb.LeaderboardError, match="its episodes give sr = 0.3, its row 0.4; re-evaluate"):
+        lb.render(recorded, recorded.parent)
+
+
+def test_check_passes_on_a_fresh_render_and_names_every_hand_edit(recorded):
+    out = recorded.parent
+    lb.render(recorded, out)
+    assert lb.check(recorded, out) == []
+    md = out / "LEADERBOARD.md"
+    good = md.read_text()
+    md.write_text(good.replace("0.30 [", "0.35 [", 1))  # one cell edited by hand
+    problems = lb.check(recorded, out)
+    assert len(problems) == 1 and "LEADERBOARD.md: line" in problems[0] and "0.35 [" in problems[0]
+    md.write_text(good)
+    data = out / "figures" / "result_proportion_quick.csv"
+    data.write_text(data.read_text().replace("0.3", "0.4", 1))
+    (out / "figures" / "looking_quick.png").unlink()
+    (out / "figures" / "viewpoints_quick_stale.png").write_bytes(b"")
+    problems = lb.check(recorded, out)
+    assert any("result_proportion_quick.csv: its data differs" in p for p in problems)
+    assert any("looking_quick.png: generated from the data but not committed" in p for p in problems)
+    assert any("viewpoints_quick_stale.png: committed but not generated" in p for p in problems)
+    assert lb.main(["--results", str(recorded), "--check"]) == 1
+    lb.render(recorded, out)  # regenerating repairs all of it, the stale figure included
+    assert lb.check(recorded, out) == [] and lb.main(["--results", str(recorded), "--check"]) == 0
+
+
+def test_a_redrawn_figure_is_caught(recorded):
+    out = recorded.parent
+    lb.render(recorded, out)
+    png = out / "figures" / "result_proportion_quick.png"
+    from matplotlib.figure import Figure
+    fig = Figure(figsize=(4, 3.5))
+    fig.add_subplot().bar([0, 1], [1.0, 0.2])
+    fig.savefig(png, format="png", dpi=120)
+    assert any("result_proportion_quick.png: differs from its regeneration" in p for p in lb.check(recorded, out))
+
+
+def test_rendering_is_deterministic(recorded, tmp_path):
+    first = lb.render(recorded, tmp_path / "a")
+    second = lb.render(recorded, tmp_path / "b")
+    assert first.read_bytes() == second.read_bytes()
+    for f in sorted((tmp_path / "a" / "figures").iterdir()):
+        assert f.read_bytes() == (tmp_path / "b" / "figures" / f.name).read_bytes(), f.name
 
 
 def test_render_ablation_and_demo_tables_when_those_runs_exist(board):
@@ -306,9 +492,13 @@ def test_render_ablation_and_demo_tables_when_those_runs_exist(board):
 def test_render_figures(board):
     lb.render(board, board.parent)
     figures = board.parent / "figures"
-    assert sorted(p.name for p in figures.iterdir()) == ["result_proportion_quick.png",
+    assert sorted(p.name for p in figures.iterdir()) == ["result_proportion_quick.csv", "result_proportion_quick.png",
+                                                          "viewpoints_quick_press_switch.csv",
                                                           "viewpoints_quick_press_switch.png"]
-    assert all(p.read_bytes()[:4] == b"\x89PNG" for p in figures.iterdir())
+    assert all(p.read_bytes()[:4] == b"\x89PNG" for p in figures.glob("*.png"))
+    assert b"Matplotlib" not in (figures / "result_proportion_quick.png").read_bytes()  # no version metadata
+    assert pd.read_csv(figures / "result_proportion_quick.csv").columns.tolist() == [
+        "method", "success", "timeout", "execution failure"]
     assert temp_files(figures) == [] and "figures/result_proportion_quick.png" in (board.parent / "LEADERBOARD.md").read_text()
 
 

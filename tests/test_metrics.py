@@ -4,7 +4,9 @@ import math
 
 import pytest
 
-from ota_skill.metrics import METRICS, MAX_STEPS, EpisodeRecord, aggregate, assig, summarise
+from ota_skill.metrics import (EPISODE_METRICS, LOOKING, MAX_STEPS, METRICS, EpisodeRecord, aggregate, assig,
+                               camera_travel, episode_values, great_circle, summarise, target_visibility, views,
+                               views_per_success)
 
 
 def episode(length: int, end: str, interacted: list[bool], before=(), after=(), initial=(), statuses=None,
@@ -42,8 +44,8 @@ def test_summarise_hand_computed():
         "aiig": (.6 + 0 + .7 + .5) / 4,
         "aiig_max": .7,
     }
-    assert set(got) == set(METRICS)
-    assert got == pytest.approx(expected)
+    assert set(got) == set(METRICS) | set(LOOKING)
+    assert {m: got[m] for m in METRICS} == pytest.approx(expected)
 
 
 def test_unmeasured_entropy_is_nan_and_mixing_is_an_error():
@@ -76,7 +78,12 @@ def test_aggregate_mean_and_population_std():
 
 
 def test_json_round_trip():
-    for r in (A, B, C, D, episode(2, "success", [True, True], viewpoints=[])):
+    full = EpisodeRecord(**{**A.__dict__, "env_seed": 10_000, "initial_viewpoint": (0.6, 0.0),
+                            "targets": [(0.1, 0.0, 0.2, 1.0, 0.0, 0.0, 0.0, 1.0)] * 3, "position_errors": [0.01] * 3,
+                            "rotation_errors": [0.02] * 3, "rewards": [0.0, 0.0, 1.0],
+                            "waypoints": ["above", "behind", "push"], "target_objects": ["lever"] * 3,
+                            "visibility": [1.0, 0.5, 0.25]})
+    for r in (A, B, C, D, full, episode(2, "success", [True, True], viewpoints=[])):
         assert EpisodeRecord.from_dict(json.loads(json.dumps(r.to_dict()))) == r
     with pytest.raises(ValueError, match="unknown keys"):
         EpisodeRecord.from_dict({**A.to_dict(), "reward": 1.0})
@@ -102,6 +109,19 @@ def test_json_round_trip():
     ({"statuses": ["reached", "collided"]}, "unknown executor status 'collided'"),
     ({"end": "execution_failure"}, "must end on a failed executor status"),
     ({"end": "timeout"}, "a timeout uses all 10 steps"),
+    ({"env_seed": -1}, "env_seed must be None or an int"),
+    ({"env_seed": True}, "env_seed must be None or an int"),
+    ({"initial_viewpoint": (0.5,)}, "initial_viewpoint must be empty or a finite"),
+    ({"initial_viewpoint": (0.5, 0.1)}, "no viewpoints"),
+    ({"targets": [(0.0,) * 8]}, "targets has 1 entries"),
+    ({"targets": [(0.0,) * 7] * 2}, "finite 8-vectors"),
+    ({"targets": [(math.inf,) + (0.0,) * 7] * 2}, "finite 8-vectors"),
+    ({"position_errors": [0.1, -0.1]}, "position_errors must hold finite numbers >= 0"),
+    ({"rotation_errors": [0.1, math.nan]}, "rotation_errors must hold finite"),
+    ({"rewards": [0.0, math.inf]}, "rewards must hold finite"),
+    ({"waypoints": ["grasp", ""], "target_objects": ["a", "b"]}, "waypoints must hold non-empty names"),
+    ({"waypoints": ["grasp", "lift"]}, "both be given or both be empty"),
+    ({"visibility": [0.5, 1.5]}, r"visibility must hold shares in \[0, 1\]"),
 ])
 def test_invalid_records_are_rejected(changes, message):
     base = {"success": False, "length": 2, "end": "execution_failure", "statuses": ["reached", "not_reached"],
@@ -110,3 +130,53 @@ def test_invalid_records_are_rejected(changes, message):
         base["statuses"] = ["reached", "reached"]
     with pytest.raises(ValueError, match=message):
         EpisodeRecord(**{**base, **changes})
+
+
+# ---- per-episode values and what looking costs ------------------------------------------------------
+
+def test_episode_values_average_to_their_metrics():
+    records = [EpisodeRecord(**{**r.__dict__, "visibility": [0.25 * (t % 5) for t in range(r.length)]})
+               for r in (A, B, C, D)]
+    got = summarise(records)
+    for metric in EPISODE_METRICS:
+        values = episode_values(metric, records)
+        assert values is not None and len(values) == 4
+        assert sum(values) / 4 == pytest.approx(got[metric]), metric
+    assert episode_values("el", records) == [3.0, 10.0, 10.0, 1.0]
+    with pytest.raises(ValueError, match="not a per-episode mean"):
+        episode_values("assig_max", records)
+
+
+def test_great_circle_on_known_viewpoints():
+    r = math.radians
+    assert great_circle((r(30), r(0)), (r(60), r(0))) == pytest.approx(r(30))  # along a meridian
+    assert great_circle((r(90), r(0)), (r(90), r(90))) == pytest.approx(r(90))  # along the equator
+    assert great_circle((r(10), r(-135)), (r(10), r(45))) == pytest.approx(r(20))  # over the pole
+    assert great_circle((r(40), r(20)), (r(40), r(20))) == 0.0
+
+
+def test_camera_travel_views_and_views_per_success():
+    r = math.radians
+    # from the reset view (35, 0) to (35, 90) deg and back to (35, 0): twice the angle between them
+    leg = math.degrees(great_circle((r(35), 0.0), (r(35), r(90))))
+    there_and_back = episode(2, "success", [False, True], viewpoints=[(r(35), r(90)), (r(35), 0.0)])
+    there_and_back = EpisodeRecord(**{**there_and_back.__dict__, "initial_viewpoint": (r(35), 0.0)})
+    stays = EpisodeRecord(**{**B.__dict__, "viewpoints": [(r(35), 0.0)] * 10, "initial_viewpoint": (r(35), 0.0)})
+    assert camera_travel([there_and_back, stays]) == pytest.approx((2 * leg + 0.0) / 2)
+    assert leg == pytest.approx(2 * math.degrees(math.asin(math.sin(r(35)) * math.sin(r(45)))))  # chord -> arc
+    assert views([there_and_back, stays]) == (2 + 10) / 2
+    assert views_per_success([there_and_back, stays]) == 12  # 12 views, one success
+    assert math.isnan(views_per_success([stays]))
+    fixed = episode(2, "success", [True, True], viewpoints=[])
+    assert math.isnan(camera_travel([fixed])) and views([fixed]) == 2
+    with pytest.raises(ValueError, match="some episodes but not others"):
+        camera_travel([fixed, there_and_back])
+
+
+def test_target_visibility_is_a_mean_of_episode_means():
+    seen = EpisodeRecord(**{**A.__dict__, "visibility": [1.0, 0.5, 0.0]})  # episode mean 0.5
+    once = EpisodeRecord(**{**D.__dict__, "visibility": [1.0]})
+    assert target_visibility([seen, once]) == pytest.approx(0.75)
+    assert math.isnan(target_visibility([A, D]))
+    with pytest.raises(ValueError, match="some episodes but not others"):
+        target_visibility([seen, D])
