@@ -362,8 +362,8 @@ def test_known_intervals_marks_and_ranks(tmp_path):
                              row(method="oracle", sr=1.0, el=3.0), row(method="c2f_front", sr=0.6, episodes=5),
                              row(method="c2f_wrist", sr=0.25)])
     t1 = labelled(table_rows(lb.render(results, tmp_path).read_text(), "Table I"))
-    assert t1[("Ours (active)", "measured")][2:] == ["0.00 [0.00, 0.00] (10×1)", "0.00 [0.00, 0.00] (1 task)", "3"]
-    assert t1[("BC (active)", "measured")][2:] == ["0.10 [0.00, 0.30] (10×1)", "0.10 [0.00, 0.30] (1 task)", "2"]
+    assert t1[("Ours (active)", "measured")][2:] == ["0.00 [0.00, 0.00] (10×1)", "0.00 [0.00, 0.00] (1 task)", "4"]
+    assert t1[("BC (active)", "measured")][2:] == ["0.10 [0.00, 0.30] (10×1)", "0.10 [0.00, 0.30] (1 task)", "3"]
     assert t1[("Oracle (full views)", "measured")][2:] == ["1.00 [1.00, 1.00] (10×1)", "1.00 [1.00, 1.00] (1 task)",
                                                            "1"]
     c2f = t1[("C2F (front)", "measured")]  # 5 episodes, fewer than quick's 10: marked, not ranked
@@ -371,7 +371,9 @@ def test_known_intervals_marks_and_ranks(tmp_path):
     assert t1[("C2F (wrist)", "measured")][2] == "0.25 (10×1)"  # 2.5 of 10 episodes is no count: no interval
     t2 = labelled(table_rows(lb.render(results, tmp_path).read_text(), "Table II"))
     assert t2[("Ours (active)", "measured")][2] == "10.00 [10.00, 10.00] (10×1)"  # no success: every episode is 10
-    assert t2[("Oracle (full views)", "measured")][4] == "1" and t2[("Ours (active)", "measured")][4] == "3"
+    ranks = {k[0]: r[4] for k, r in t2.items() if k[1] == "measured"}
+    assert ranks == {"Oracle (full views)": "1", "BC (active)": "2", "C2F (wrist)": "2", "Ours (active)": "4",
+                     "C2F (front)": "–"}  # EL: 3 < 5 = 5 < 10, ties share a rank
 
 
 @pytest.fixture
