@@ -82,20 +82,26 @@ class RecordOTAEpisode(RecordEpisode):
             raise ValueError(f"every must be >= 1 control step, got {every}")
         super().__init__(env, output_dir, **kwargs)
         self.every, self._control_steps = every, 0
-        base = self.base_env
-        previous = base.on_control_step
+        self._previous_hook = self.base_env.on_control_step
+        self.base_env.on_control_step = self._film
 
-        def film() -> None:
-            if previous is not None:
-                previous()
-            self._control_steps += 1
-            if self._save_video and self._control_steps % self.every == 0:
-                self.render_images.append(self.capture_image())
-        base.on_control_step = film
+    def _film(self) -> None:
+        """After every control step: a video frame every `every` of them."""
+        if self._previous_hook is not None:
+            self._previous_hook()
+        self._control_steps += 1
+        if self._save_video and self._control_steps % self.every == 0:
+            self.render_images.append(self.capture_image())
 
     def step(self, action):
         """ManiSkill's step with the action as a (N, 10) row (what the trajectory stores)."""
         return super().step(flatten(action, self.base_env.phase, self.num_envs))
+
+    def close(self) -> None:
+        """ManiSkill's close (which writes the files and closes the env), the control-step hook given back first."""
+        if self.base_env.on_control_step == self._film:
+            self.base_env.on_control_step = self._previous_hook
+        super().close()
 
 
 def record_episode(env: gym.Env, output_dir: str, every: int = CONTROL_STEPS_PER_FRAME, **kwargs) -> RecordOTAEpisode:

@@ -161,13 +161,14 @@ def alone_pixels(base: ActiveCameraEnv, cameras: tuple[str, ...], target: Target
             b.visibility = v
 
 
-def visible_share(base: ActiveCameraEnv, obs: dict, target: Target) -> float:
-    """Best share, over the env's cameras, of the target's pixels visible in `obs` (the view acted on), 0..1.
-
-    `obs` must carry segmentation (the envs' default observation mode).
-    """
-    cameras = tuple(base.camera_names)
+def camera_shares(base: ActiveCameraEnv, obs: dict, target: Target, cameras: tuple[str, ...]) -> dict[str, float]:
+    """Per camera, the share (0..1) of the target's pixels that `obs` (the view acted on, with segmentation) shows."""
     seen = {c: _pixels(obs["sensor_data"][c]["segmentation"], target) for c in cameras}
     alone = alone_pixels(base, cameras, target)
-    # hiding bodies only uncovers pixels, so seen <= alone; min() guards the ratio against a renderer that differs
-    return max(min(1.0, seen[c] / alone[c]) if alone[c] else 0.0 for c in cameras)
+    # hiding bodies only uncovers pixels, so seen <= alone (tested); min() keeps a share if a renderer differed
+    return {c: min(1.0, seen[c] / alone[c]) if alone[c] else 0.0 for c in cameras}
+
+
+def visible_share(base: ActiveCameraEnv, obs: dict, target: Target) -> float:
+    """The best share, over the env's cameras (the policy's), of the target's pixels that `obs` shows."""
+    return max(camera_shares(base, obs, target, tuple(base.camera_names)).values())

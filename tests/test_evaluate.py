@@ -84,11 +84,20 @@ def test_scripted_policy_succeeds_and_records_entropies(env):
     assert all(0.0 <= e <= 1.0 for e in r.entropy_before + r.entropy_after)
     assert len(r.viewpoints) == 3
     assert summarise(records)["sr"] == 1.0
+    # what else an episode records: each waypoint reached in turn, within the executor's tolerances
+    assert [r.env_seed for r in records] == eval_seeds(0, 2)
+    assert r.initial_viewpoint == tuple(env.unwrapped.grid.initial()[0].tolist())
+    assert r.waypoints == ("above", "behind", "push") and set(r.target_objects) == {"lever"}
+    assert r.rewards == (0.0, 0.0, 1.0)
+    assert max(r.position_errors) < 0.01 and max(r.rotation_errors) < math.radians(5)
+    assert len(r.targets) == 3 and all(len(t) == 8 and t[7] == 0.0 for t in r.targets)  # pushed with closed fingers
+    assert len(r.visibility) == 3 and all(0.0 <= v <= 1.0 for v in r.visibility) and r.visibility[0] > 0.5
 
 
 def test_holding_still_times_out_without_interaction(env):
     record = run_episode(env, Hold(env), seed=EVAL_SEED_BASE)
     assert record.end == "timeout" and record.length == 10 and not any(record.interacted)
+    assert set(record.waypoints) == {"above"} and record.rewards == (0.0,) * 10  # never gets to the first waypoint
     m = summarise([record])
     assert (m["sr"], m["to"], m["el"], m["ni"], m["fi"]) == (0.0, 1.0, 10.0, 10.0, 10.0)
 
@@ -96,6 +105,8 @@ def test_holding_still_times_out_without_interaction(env):
 def test_unreachable_target_ends_in_execution_failure(env):
     record = run_episode(env, OutOfReach(env), seed=EVAL_SEED_BASE)
     assert record.end == "execution_failure" and record.length == 1 and record.statuses == ("ik_failed",)
+    assert len(record.targets) == 1 and record.targets[0] == pytest.approx((0.5, 0.5, 0.85, 0, 1, 0, 0, 1))
+    assert record.position_errors[0] > 0.5  # the arm did not move
     assert summarise([record])["ef"] == 1.0
 
 
@@ -103,6 +114,8 @@ def test_blocked_motions_are_recorded_and_the_episode_goes_on(env):
     record = run_episode(env, PressDown(env), seed=EVAL_SEED_BASE)
     assert record.end == "timeout" and record.length == 10
     assert set(record.statuses) == {"not_reached"}
+    assert min(record.position_errors) > 0.01  # blocked above its target (z = 0), farther than the tolerance
+    assert all(t[2] == 0.0 for t in record.targets)
     assert summarise([record])["ef"] == 0.0
 
 
