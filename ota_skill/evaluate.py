@@ -105,6 +105,12 @@ def tool_errors(env: ActiveCameraEnv, pose: torch.Tensor) -> tuple[float, float]
     return float((tcp.p - target.p).norm(dim=-1)[0]), float(angle[0])
 
 
+def measures_visibility(env: ActiveCameraEnv, obs: dict) -> bool:
+    """Whether the target's visibility can be measured: CPU simulation, segmentation in the observations (the
+    envs' default observation mode; `ota_skill.visibility`)."""
+    return not env.gpu_sim_enabled and all("segmentation" in obs["sensor_data"][c] for c in env.camera_names)
+
+
 def run_episode(env, policy: Policy, seed: int, video: "EpisodeVideo | None" = None) -> EpisodeRecord:
     """One evaluation episode of a policy on a (num_envs = 1) environment; `video` records it when given."""
     base: ActiveCameraEnv = env.unwrapped
@@ -138,7 +144,7 @@ def run_episode(env, policy: Policy, seed: int, video: "EpisodeVideo | None" = N
             base.set_viewpoint(current)
         steps["waypoints"].append(progress.waypoint)
         steps["target_objects"].append(progress.target.name)
-        if not base.gpu_sim_enabled:
+        if measures_visibility(base, obs):
             steps["visibility"].append(visible_share(base, obs, progress.target))
         if video is not None:
             video.moving(t, progress.waypoint)

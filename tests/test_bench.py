@@ -6,7 +6,7 @@ import shutil
 
 import pytest
 
-from ota_skill import bench, versions
+from ota_skill import bench, episodes, versions
 from ota_skill import train as train_module
 from ota_skill.bench import Run, trained
 from ota_skill.bench import main as bench_main
@@ -34,6 +34,11 @@ def test_smoke_bench_writes_rows_and_tables(smoke_bench):
     assert set(views.method) <= {"ours", "random_active"} and len(views) >= 2
     md = (root / "lb" / "LEADERBOARD.md").read_text()
     assert "smoke" in md and "Ours" in md and "C2F (front)" in md
+    for row in rows.itertuples():  # every row's episodes are recorded beside it, and agree with it
+        context, records = episodes.read_records(episodes.records_path(root / "lb" / "results.csv", "smoke", row.run_id))
+        assert context["method"] == row.method and len(records) == 1 and records[0].env_seed == 10_000
+        assert (len(records[0].viewpoints) > 0) == (row.method != "c2f_front")
+    assert "### What looking costs" in md and "No row of this profile" not in md
 
 
 def test_rerun_reuses_finished_runs(smoke_bench, capsys):
@@ -122,12 +127,16 @@ def test_a_training_code_change_is_reported_and_retrains_the_run(c2f_copy, monke
 def test_an_evaluation_code_change_re_evaluates_without_retraining(c2f_copy, monkeypatch, capsys):
     run, run_dir, args = c2f_copy
     checkpoint = (run_dir / "checkpoint.safetensors").read_bytes()
+    old_id = c2f_row(args).run_id
     monkeypatch.setattr(versions, "evaluation_version", lambda root=None: "0" * 12)
     assert bench_main(args) == 0
     out = capsys.readouterr().out
     assert "code_version" in out and "redo" in out and "retraining" not in out
     assert (run_dir / "checkpoint.safetensors").read_bytes() == checkpoint
     assert c2f_row(args).code_version.endswith("." + "0" * 12)
+    results = args[args.index("--results") + 1]
+    assert episodes.records_path(results, "smoke", c2f_row(args).run_id).exists()
+    assert not episodes.records_path(results, "smoke", old_id).exists()  # the replaced row's records are gone
 
 
 def test_the_cli_runs_the_importable_module(monkeypatch):

@@ -5,9 +5,11 @@ import pickle
 import shutil
 from pathlib import Path
 
+import imageio_ffmpeg
 import pytest
 import torch
 
+from ota_skill import episodes
 from ota_skill.bench import main as bench_main
 from ota_skill.leaderboard import read_results
 from ota_skill.submissions import SubmissionError, build_policy, read_manifest
@@ -73,9 +75,29 @@ def test_code_that_unpickles_is_refused(sub):
 def test_example_submission_evaluates_end_to_end(sub, tmp_path):
     results = tmp_path / "lb" / "results.csv"
     code = bench_main(["--submission", str(sub), "--tasks", "press_switch", "--seeds", "1", "--episodes", "1",
-                       "--profile", "smoke", "--results", str(results)])
+                       "--profile", "smoke", "--results", str(results), "--runs", str(tmp_path / "runs"), "--video"])
     assert code == 0
     rows = read_results(results)
     assert len(rows) == 1 and bool(rows.submission.iloc[0]) and rows.sr.iloc[0] == 1.0
     assert "privileged" in rows.notes.iloc[0]
     assert (tmp_path / "lb" / "LEADERBOARD.md").exists()
+    context, records = episodes.read_records(episodes.records_path(results, "smoke", rows.run_id.iloc[0]))
+    assert context["submission"] and context["method"] == "scripted_waypoints" and records[0].success
+    video, = (tmp_path / "runs" / "videos" / "smoke" / "press_switch" / "scripted_waypoints" / "seed0").glob("*.mp4")
+    reader = imageio_ffmpeg.read_frames(str(video))
+    next(reader)
+    assert video.name == "episode000_seed10000.mp4" and sum(1 for _ in reader) > 1 + 3 * 2  # the motion, too
+
+
+def test_the_evaluate_entry_point_prints_metrics_and_writes_records(sub, tmp_path, capsys):
+    from ota_skill.evaluate import main as evaluate_main
+    out = tmp_path / "episodes.jsonl"
+    assert evaluate_main(["--submission", str(sub), "--task", "press_switch", "--episodes", "1",
+                          "--records", str(out)]) == 0
+    printed = capsys.readouterr().out
+    assert "scripted_waypoints on press_switch" in printed and "sr" in printed and "visibility" in printed
+    context, records = episodes.read_records(out)
+    assert context["submission"] and context["run_id"] is None and len(records) == 1 and records[0].success
+    with pytest.raises(SystemExit):
+        evaluate_main(["--run", str(tmp_path)])  # no config.json: not a run directory
+    assert "no config.json" in capsys.readouterr().err
