@@ -12,9 +12,9 @@ the env a Box action space of `ACTION_WIDTH` = 10, ``[theta, phi, x, y, z, qw, q
 of which the current phase reads its half; `RecordOTAEpisode` (ManiSkill's class, with two overrides)
 also takes the dict actions, storing them as that row with the unused half NaN, and takes a video
 frame every ``every`` control steps of an act phase through the env's ``on_control_step`` hook. A
-trajectory it saved replays as ManiSkill's do: by its env states (``env.set_state_dict``; the OTA
-envs' state includes phase, gripper command and step count), or by stepping ``PhaseActions(env)``
-with its actions from the same reset seed.
+trajectory it saved replays by stepping ``PhaseActions(env)`` with its action rows from the same reset
+seed, or by its env states (``env.unwrapped.set_state_dict(common.batch(state))``: the OTA envs' state,
+which includes phase, gripper command and step count, is set with its batch axis).
 """
 
 from __future__ import annotations
