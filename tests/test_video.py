@@ -8,7 +8,10 @@ import pytest
 import torch
 
 from ota_skill.evaluate import EVAL_SEED_BASE, run_episode
-from ota_skill.record_episode import ACTION_WIDTH, record_episode
+from mani_skill.trajectory.dataset import load_h5_data
+from mani_skill.trajectory.utils import dict_to_list_of_dicts
+
+from ota_skill.record_episode import ACTION_WIDTH, PhaseActions, record_episode
 from ota_skill.video import SCENE_SIZE, EpisodeVideo
 
 EVERY = 10
@@ -104,9 +107,18 @@ def test_maniskill_record_episode_saves_trajectory_and_motion_video(env, control
     rec.close()
     with h5py.File(tmp_path / "traj.h5") as f:
         actions = f["traj_0/actions"][:]
-        assert actions.shape == (2, ACTION_WIDTH) and "env_states" in f["traj_0"]
+        states = dict_to_list_of_dicts(load_h5_data(f["traj_0/env_states"]))
+        assert actions.shape == (2, ACTION_WIDTH) and len(states) == 3
         assert np.isnan(actions[0, 2:]).all() and np.allclose(actions[0, :2], kf.view[0].numpy())
         assert np.isnan(actions[1, :2]).all() and np.allclose(actions[1, 2:9], kf.pose[0].numpy())
     # its first frame, one per env step, and one every EVERY control steps of the act phase
     assert frames_of(tmp_path / "0.mp4")[1] == 1 + 2 + control_steps[0] // EVERY
     assert env.unwrapped.on_control_step is None
+    replay = PhaseActions(Keep(env))  # the stored rows, stepped from the same seed, reach the recorded state
+    replay.reset(seed=EVAL_SEED_BASE)
+    for a in actions:
+        replay.step(a[None])
+    now = env.unwrapped.get_state_dict()
+    for kind in ("actors", "articulations"):
+        for name, value in states[-1][kind].items():
+            assert np.array_equal(np.asarray(value).reshape(-1), now[kind][name].cpu().numpy().reshape(-1)), name
