@@ -416,7 +416,7 @@ def viewpoint_rows(records: list[EpisodeRecord], *, method: str, task: str, seed
 
 
 # ---------------------------------------------------------------------------------------------
-# The paper's numbers (observe_then_act.tex), checked against reference/ota_method.md §11
+# The paper's numbers (Wang et al., Observe Then Act), checked against docs/method.md §11
 # ---------------------------------------------------------------------------------------------
 
 def _tasks(*cells: tuple[float, float]) -> dict[str, tuple[float, float]]:

@@ -1,7 +1,7 @@
 """``python -m ota_skill.train --task open_drawer --method ours --seed 0 [--profile quick]``: the one trainer.
 
 Every method (`baselines/<method>.json`, `ota_skill.agents.methods`) trains here (paper Sec. V;
-ota_method.md sections 2 and 7-8; YARR's `PyTorchTrainRunner` made synchronous):
+docs/method.md sections 2 and 7-8; YARR's `PyTorchTrainRunner` made synchronous):
 
 1. Seed once (torch, and numpy generators derived from the seed for demo jitter, replay sampling and
    the env's training episodes).

@@ -1,4 +1,4 @@
-"""Viewpoint-aware demo augmentation (paper Sec. IV-C, Eq. 3-4; ota_method.md sections 7 and 10).
+"""Viewpoint-aware demo augmentation (paper Sec. IV-C, Eq. 3-4; docs/method.md sections 7 and 10).
 
 A recorded demo (`ota_skill.demos.record`) has, for each waypoint j, a camera sweep (stage
 `viewpoint`, non-keyframes), the viewpoint keyframe k_v[j] where the camera arrived, the motion

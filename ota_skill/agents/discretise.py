@@ -1,4 +1,4 @@
-"""Continuous actions <-> the discrete indices the Q-attention heads score (ota_method.md sections 2-4, 10).
+"""Continuous actions <-> the discrete indices the Q-attention heads score (docs/method.md sections 2-4, 10).
 
 Rotations: Euler angles in the released code's convention (scipy's lowercase 'xyz', extrinsic x then
 y then z, which is rotation_conversions' intrinsic 'ZYX' with the angles reversed), each shifted by

@@ -1,4 +1,4 @@
-"""Q-attention TD learning as pure functions over a leading batch axis (ota_method.md sections 2 and 10).
+"""Q-attention TD learning as pure functions over a leading batch axis (docs/method.md sections 2 and 10).
 
 One layer scores a translation Q-map (N, S, S, S) and K discrete heads packed in one vector (N, sum(bins)):
 three 72-bin rotation axes and 2 gripper states for NBP, theta and relative-phi bins for NBV. As the

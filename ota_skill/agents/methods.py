@@ -1,7 +1,7 @@
 """The compared methods as configs: one JSON per method in `baselines/`, read into `MethodConfig`.
 
 Every method is the same two-layer Q-attention stack (`ota_skill.agents.stack`) with different
-switches (paper Sec. V-B; ota_method.md section 9):
+switches (paper Sec. V-B; docs/method.md section 9):
 
 * `ours`: NBV (ROI + viewpoint) -> NBP on the active camera, alignment, augmentation, aux rewards.
 * `c2f_<cams>`: C2F-ARM, two coarse-to-fine depths (1 m scene -> 0.3 m crop) on fused fixed cameras,
@@ -36,7 +36,7 @@ LOSSES = ("td", "bc")
 
 @dataclass(frozen=True)
 class MethodConfig:
-    """One method, fully resolved. Units in brackets; 'released' = the authors' config (ota_method.md)."""
+    """One method, fully resolved. Units in brackets; 'released' = the authors' config (docs/method.md)."""
 
     name: str
     """Method name (`ota_skill.names`)."""

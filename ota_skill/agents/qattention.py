@@ -45,7 +45,7 @@ SHAPE_FIELDS = ("name", "head_bins", "width", "latent", "voxel_size", "dense_fea
 
 @dataclass(frozen=True)
 class QAttentionConfig:
-    """Hyperparameters of one Q-attention layer; defaults are the released config (ota_method.md section 2)."""
+    """Hyperparameters of one Q-attention layer; defaults are the released config (docs/method.md section 2)."""
 
     name: str = "layer"
     """Prefix of this layer's replay fields and log keys (`nbv`, `nbp`)."""

@@ -1,4 +1,4 @@
-"""Task-agnostic auxiliary rewards (paper Sec. IV-D, Eq. 5-6; ota_method.md section 8).
+"""Task-agnostic auxiliary rewards (paper Sec. IV-D, Eq. 5-6; docs/method.md section 8).
 
 * **Interaction encouragement** r_i, both layers (paper Eq. 5): +`INTERACTION_REWARD` when the ROI is
   reachable and non-empty, 0 when reachable but empty, -`INTERACTION_REWARD` when unreachable. As the

@@ -1,4 +1,4 @@
-"""Record one scripted demonstration as the authors' fork does (ota_method.md §6).
+"""Record one scripted demonstration as the authors' fork does (docs/method.md §6).
 
 For each waypoint of the task (``demo_keyframes``): a **viewpoint stage** sweeps the
 active camera from where it is to the waypoint's demo viewpoint in steps of at most

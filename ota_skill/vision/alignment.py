@@ -1,4 +1,4 @@
-"""Viewpoint-centric alignment (paper Sec. IV.B, ota_method.md section 4).
+"""Viewpoint-centric alignment (paper Sec. IV.B, docs/method.md section 4).
 
 The aligned frame {L} is the world frame rotated about the world z axis through a centre c
 by the camera azimuth phi: p_L = c + Rz(-phi) (p_W - c). A camera at azimuth phi around c

@@ -1,4 +1,4 @@
-"""Per-view ray-cast occupancy, ROI entropy and information gain (ota_method.md section 8; paper Eq. 6).
+"""Per-view ray-cast occupancy, ROI entropy and information gain (docs/method.md section 8; paper Eq. 6).
 
 Each view gets a fresh log-odds grid over the given bounds (prior 0, p = 0.5). One ray per
 pixel (every `stride`-th pixel) is sampled at `samples` evenly spaced camera depths from the

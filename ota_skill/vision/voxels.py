@@ -1,4 +1,4 @@
-"""Point clouds -> the 10-channel voxel grid of C2FARM / OTA (ota_method.md sections 5 and 10).
+"""Point clouds -> the 10-channel voxel grid of C2FARM / OTA (docs/method.md sections 5 and 10).
 
 Channels, in order: mean xyz of the voxel's points (3, metres), mean rgb scaled to [-1, 1] (3),
 voxel index / size along grid axes 0, 1, 2 (3), occupancy = 1 where the voxel holds a point (1).
