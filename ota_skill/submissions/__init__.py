@@ -1,0 +1,35 @@
+"""Community submissions: a folder with a manifest, its code and safetensors weights, evaluated as a trusted
+leaderboard takes them.
+
+``python3 -m ota_skill.submissions validate <folder>`` checks one without evaluating it; every
+evaluation (``python3 -m ota_skill.bench --submission <folder>``) runs the same checks first. The
+modules, each with one job:
+
+- `manifest`: ``submission.json`` read and checked (`Submission`, `read_manifest`), the run-id `fingerprint`;
+- `errors`: `SubmissionError`, naming submission, task, episode, step and call;
+- `guard`: safetensors weights only, no unpickling while the code loads;
+- `contract`: what a policy sees (`visible`) and what it must return (`Contract`);
+- `wire`: the pickle-free messages between the evaluator and the policy process;
+- `worker` / `remote`: the policy in its own process (`RemotePolicy`) under time and memory `Limits`;
+- `validate`: one reset / observe / act per declared task, as a report;
+- `seeds`: the public or a hidden evaluation seed set;
+- `evaluation`: the benchmark protocol on a submission, with progress and resume;
+- `export`: a trained run packaged as a non-privileged submission.
+
+`build_policy(sub, task)` is the `RemotePolicy` the evaluator uses (`ota_skill.evaluate --submission`).
+"""
+
+from ota_skill.submissions.errors import SubmissionError, Where
+from ota_skill.submissions.guard import load_weights, no_unpickling
+from ota_skill.submissions.manifest import MANIFEST, Submission, fingerprint, read_manifest
+from ota_skill.submissions.remote import Limits, RemotePolicy
+
+
+def build_policy(sub: Submission, task: str, limits: Limits = Limits()) -> RemotePolicy:
+    """A submission's policy for one task, running in its own process (weights checked here first)."""
+    load_weights(sub.weights)
+    return RemotePolicy(sub, task, limits)
+
+
+__all__ = ["MANIFEST", "Limits", "RemotePolicy", "Submission", "SubmissionError", "Where", "build_policy",
+           "fingerprint", "load_weights", "no_unpickling", "read_manifest"]

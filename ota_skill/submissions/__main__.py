@@ -1,0 +1,66 @@
+"""``python3 -m ota_skill.submissions``: validate a submission folder, or export a trained run as one."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+
+from ota_skill.submissions.remote import Limits
+
+
+def _limits(args) -> Limits:
+    """The Limits the arguments ask for."""
+    return Limits(step_seconds=args.step_seconds, episode_seconds=args.episode_seconds, memory_gb=args.memory_gb)
+
+
+def parser() -> argparse.ArgumentParser:
+    """The command line: `validate` and `export`."""
+    p = argparse.ArgumentParser(prog="python3 -m ota_skill.submissions",
+                                description="Check a community submission, or package a trained run as one "
+                                            "(leaderboard/README.md, 'Submitting a policy').")
+    sub = p.add_subparsers(dest="command", required=True, metavar="{validate,export}")
+    v = sub.add_parser("validate", help="check a submission folder: manifest, weights, and one reset / observe / "
+                                        "act on each declared task; exits 1 on any problem",
+                       description="Check a submission folder without evaluating it; exits 1 on any problem.")
+    v.add_argument("folder", type=Path, help="the submission folder (with submission.json)")
+    v.add_argument("--tasks", help="comma-separated tasks to check (default: every task it declares)")
+    defaults = Limits()
+    v.add_argument("--step-seconds", type=float, default=defaults.step_seconds, help="per-call time limit (s)")
+    v.add_argument("--episode-seconds", type=float, default=defaults.episode_seconds, help="per-episode limit (s)")
+    v.add_argument("--memory-gb", type=float, default=defaults.memory_gb, help="policy process memory cap (GiB)")
+    e = sub.add_parser("export", help="package a trained run directory as a non-privileged submission folder",
+                       description="Package a trained run (runs/<profile>/<task>/<method>/seed<k>) as a submission.")
+    e.add_argument("run_dir", type=Path, help="a run directory that ota_skill.train wrote")
+    e.add_argument("folder", type=Path, help="the submission folder to create (must not exist)")
+    e.add_argument("--name", help="the submission's name (default: the folder's name)")
+    e.add_argument("--author", action="append", default=None, help="an author (repeatable)")
+    return p
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Run the command line; 0 on success, 1 on an invalid submission, 2 on a usage error."""
+    args = parser().parse_args(argv)
+    if args.command == "validate":
+        from ota_skill.submissions.validate import validate
+        try:
+            limits = _limits(args)
+        except ValueError as err:
+            print(f"validate: {err}", file=sys.stderr)
+            return 2
+        report = validate(args.folder, args.tasks.split(",") if args.tasks else None, limits)
+        print(report.text())
+        return 0 if report.ok else 1
+    from ota_skill.submissions.errors import SubmissionError
+    from ota_skill.submissions.export import export
+    try:
+        folder = export(args.run_dir, args.folder, name=args.name, authors=args.author)
+    except SubmissionError as err:
+        print(f"export: {err}", file=sys.stderr)
+        return 2
+    print(f"wrote {folder}; check it with: python3 -m ota_skill.submissions validate {folder}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

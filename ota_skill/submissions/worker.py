@@ -1,0 +1,137 @@
+"""The policy process: imports a submission's code, builds its policy and answers the evaluator's calls.
+
+Started by `remote.RemotePolicy` with multiprocessing's ``spawn`` (a fresh interpreter that has
+imported nothing of the evaluator's), it caps its own address space (``RLIMIT_AS``), reads the weights
+as safetensors, imports the entry point with unpickling refused and then serves requests over the
+pipe in `wire`'s format: ``build`` (task), ``reset``, ``observe`` and ``act`` (an observation already
+cut to what the policy may see), ``close``. Every reply is ``{"ok": true, "value": ...}`` or
+``{"ok": false, "error": ..., "traceback": ...}``; the process itself never decides what is valid.
+
+A privileged policy is bound to a replica of the task's environment in this process (built with
+``obs_mode="state"``): on ``reset`` the replica is reset with the evaluator's episode seed, and before
+every call it is set to the evaluator's simulator state (``get_state_dict``), so ``bind(env)`` reads
+the same scene as the evaluator's without touching it.
+"""
+
+from __future__ import annotations
+
+import importlib.util
+import resource
+import sys
+import traceback
+
+import numpy as np
+import torch
+
+from ota_skill.submissions import wire
+from ota_skill.submissions.guard import load_weights, no_unpickling
+
+
+def _tensors(x):
+    """Numpy arrays of a decoded message as torch tensors, nested."""
+    if isinstance(x, dict):
+        return {k: _tensors(v) for k, v in x.items()}
+    if isinstance(x, list):
+        return [_tensors(v) for v in x]
+    return torch.from_numpy(x) if isinstance(x, np.ndarray) else x
+
+
+def _reply_value(value) -> dict:
+    """A policy's return value as a reply: an array, or just its type name when it is none."""
+    if torch.is_tensor(value) or isinstance(value, np.ndarray):
+        try:
+            wire.encode(value)
+        except wire.WireError as e:
+            return {"ok": True, "value": None, "type": f"tensor ({e})"}
+        return {"ok": True, "value": value, "type": "array"}
+    return {"ok": True, "value": None, "type": type(value).__name__}
+
+
+class Server:
+    """The policy process's state: the imported class, its weights, the built policy, the replica env."""
+
+    def __init__(self, spec: dict):
+        self.spec, self.policy, self.replica = spec, None, None
+        self.weights = load_weights(spec["weights"])
+        with no_unpickling():
+            module_name, cls_name = spec["entry_point"].split(":")
+            name = f"ota_submission_{spec['name']}_{module_name}"
+            loader = importlib.util.spec_from_file_location(name, spec["module_file"])
+            module = importlib.util.module_from_spec(loader)
+            sys.modules[name] = module
+            sys.path.insert(0, spec["folder"])
+            loader.loader.exec_module(module)
+        self.cls = getattr(module, cls_name, None)
+        if self.cls is None:
+            raise LookupError(f"{spec['module_file']}: no class {cls_name!r}; entry_point names module:Class")
+
+    def build(self, task: str) -> None:
+        """Build the policy for a task (and, privileged, bind it to the replica env)."""
+        with no_unpickling():
+            policy = self.cls(weights=dict(self.weights), task=task)
+        missing = [m for m in ("reset", "observe", "act") if not callable(getattr(policy, m, None))]
+        if missing:
+            raise TypeError(f"{self.spec['entry_point']}: the policy has no {', '.join(m + '()' for m in missing)}")
+        if self.spec["privileged"]:
+            if self.replica is None or self.replica_task != task:
+                from ota_skill import tasks
+                self.replica = tasks.make(task, camera_set=self.spec["camera_set"], obs_mode="state",
+                                          render_backend="cpu")
+                self.replica_task = task
+            policy.bind(self.replica)
+        self.policy = policy
+
+    def sync(self, sync: dict | None, seed: int | None = None) -> None:
+        """Set the replica env to the evaluator's state (after a reset with its seed, when given)."""
+        if self.replica is None or sync is None:
+            return
+        if seed is not None:
+            self.replica.reset(seed=seed)
+        self.replica.unwrapped.set_state_dict(_tensors(sync))
+
+    def handle(self, request: dict) -> dict:
+        """Answer one request."""
+        cmd = request["cmd"]
+        if cmd == "build":
+            self.build(request["task"])
+            return {"ok": True, "value": None}
+        if self.policy is None:
+            raise RuntimeError(f"{cmd} before build")
+        if cmd == "reset":
+            self.sync(request.get("state"), request.get("seed"))
+            self.policy.reset()
+            return {"ok": True, "value": None}
+        if cmd in ("observe", "act"):
+            self.sync(request.get("state"))
+            return _reply_value(getattr(self.policy, cmd)(_tensors(request["obs"])))
+        raise ValueError(f"unknown request {cmd!r}")
+
+
+def _error(e: BaseException) -> dict:
+    """An exception as a reply, with its traceback."""
+    return {"ok": False, "error": f"{type(e).__name__}: {e}", "traceback": traceback.format_exc()}
+
+
+def serve(conn, spec: dict) -> None:
+    """The policy process's main loop (multiprocessing target)."""
+    if spec.get("memory_bytes"):
+        resource.setrlimit(resource.RLIMIT_AS, (spec["memory_bytes"], spec["memory_bytes"]))
+    torch.set_num_threads(1)
+    try:
+        server = Server(spec)
+        conn.send_bytes(wire.encode({"ok": True, "value": None}))
+    except BaseException as e:  # the submission's import failed: say so, then stop
+        conn.send_bytes(wire.encode(_error(e)))
+        return
+    while True:
+        try:
+            request = wire.decode(conn.recv_bytes())
+        except EOFError:
+            return
+        if request.get("cmd") == "close":
+            return
+        try:
+            reply = server.handle(request)
+        except BaseException as e:  # the policy's own exception goes back with its traceback
+            reply = _error(e)
+        conn.send_bytes(wire.encode(reply))
