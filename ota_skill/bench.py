@@ -13,7 +13,10 @@ names each; a run directory trained under other code is moved aside and trained 
 evaluation-code change alone re-evaluates without retraining.
 
 ``--submission leaderboard/submissions/<name>`` evaluates a community policy under the same
-protocol and seeds (no training) and adds its rows marked as a submission.
+protocol and seeds (no training) and adds its rows marked as a submission: validated first, its
+policy in a separate process under time limits, a progress bar per task, ``--resume`` continuing an
+interrupted evaluation from its per-episode records, hidden seeds with ``OTA_HIDDEN_SEED_SALT``
+(`ota_skill.submissions.evaluation`). A submission that fails writes nothing.
 
 ``--executor ray`` runs each (method, task, seed) as a Ray task (``--ray-address`` joins an
 existing cluster); rows come back to the same CSV. ``local`` runs them one after another.
@@ -39,7 +42,7 @@ from ota_skill.profiles import PROFILES
 from ota_skill.evaluate import evaluate
 from ota_skill.metrics import PROTOCOL_EPISODES, PROTOCOL_SEEDS, EpisodeRecord, summarise
 from ota_skill.names import KNOWN_METHODS, METHODS, TASKS
-from ota_skill.versions import evaluation_version, row_version
+from ota_skill.versions import row_version
 
 DEFAULT_EPISODES = PROTOCOL_EPISODES
 """Evaluation episodes per seed when --episodes is not given: the profile's protocol (paper: 100 x 3 seeds)."""
@@ -155,36 +158,6 @@ def execute(run: Run, runs_root: str, use_wandb: bool = False,
     return [row], leaderboard.viewpoint_rows(records, **key), [(records, policy.camera_set)]
 
 
-def evaluate_submission(folder: str, profile: str, episodes: int, seeds: int, task_filter: list[str] | None,
-                        videos_root: str | Path | None = None) -> tuple[list[dict], list[dict], Recorded]:
-    """Rows, viewpoint rows and records of a community submission under the benchmark protocol (no training);
-    with `videos_root`, every episode is also filmed (`video_dir`)."""
-    from ota_skill.submissions import build_policy, read_manifest
-    sub = read_manifest(folder)
-    rows, views, recorded = [], [], []
-    for task in [t for t in sub.tasks if task_filter is None or t in task_filter]:
-        for seed in range(seeds):
-            policy = build_policy(sub, task)
-            env = tasks.make(task, camera_set=sub.camera_set, render_backend="cpu")
-            if sub.privileged:
-                policy.bind(env)
-            videos = video_dir(videos_root, profile, task, sub.name, seed) if videos_root is not None else None
-            try:
-                records = evaluate(policy, task, seed, episodes, env=env, video_dir=videos)
-            finally:
-                env.close()
-            key = dict(method=sub.name, task=task, seed=seed, profile=profile, submission=True)
-            rid = hashlib.sha256(json.dumps([sub.name, task, seed, episodes, sub.weights.read_bytes().hex()])
-                                 .encode()).hexdigest()[:12]
-            notes = "privileged: reads the simulator" if sub.privileged else ""
-            rows.append(leaderboard.result_row(summarise(records), episodes=episodes, updates=0, demos=0,
-                                               device=device_name(), run_id=rid, code_version=evaluation_version(),
-                                               notes=notes, **key))
-            views += leaderboard.viewpoint_rows(records, **key)
-            recorded.append((records, sub.camera_set))
-    return rows, views, recorded
-
-
 def plan(args) -> list[Run]:
     """The runs the arguments ask for, in grid order."""
     methods = list(METHODS) if args.all or not args.methods else args.methods.split(",")
@@ -256,11 +229,15 @@ def main(argv=None) -> int:
     p.add_argument("--ray-address", help="address of an existing Ray cluster (default: a local instance)")
     p.add_argument("--wandb", action="store_true", help="log training runs to wandb (offline unless logged in)")
     p.add_argument("--submission", help="evaluate a community submission folder instead of training")
+    p.add_argument("--resume", action="store_true",
+                   help="with --submission: continue an interrupted evaluation from its per-episode records")
     p.add_argument("--results", default="leaderboard/results.csv")
     p.add_argument("--runs", default="runs", help="root of the training run directories")
     p.add_argument("--video", action="store_true",
                    help="also film every episode evaluated, into <runs>/videos/<profile>/<task>/<method>/seed<k>/")
     args = p.parse_args(argv)
+    if args.resume and not args.submission:
+        p.error("--resume goes with --submission (a training grid resumes by itself)")
     if args.episodes is not None and args.episodes < 1:
         p.error("--episodes must be >= 1")
     if args.seeds is not None and args.seeds < 1:
@@ -273,14 +250,17 @@ def main(argv=None) -> int:
     results = Path(args.results)
     if args.submission:
         from ota_skill.submissions import SubmissionError
+        from ota_skill.submissions.evaluation import discard_partials, evaluate_submission
         try:
             rows, views, recorded = evaluate_submission(args.submission, args.profile, args.episodes, args.seeds,
                                                         args.tasks.split(",") if args.tasks else None,
-                                                        args.runs if args.video else None)
+                                                        args.runs if args.video else None, runs_root=args.runs,
+                                                        resume=args.resume, device=device_name())
         except SubmissionError as e:
             print(f"bench: {e}", file=sys.stderr)
             return 2
         write_rows(results, rows, views, recorded)
+        discard_partials(args.runs, rows)
     else:
         if not (args.all or args.tasks or args.methods):
             p.error("say what to run: --all, --tasks and/or --methods, or --submission")

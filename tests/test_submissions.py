@@ -1,4 +1,5 @@
-"""Community submissions: the example evaluates end to end; malformed manifests and pickles are refused."""
+"""Community submissions: the example validates and evaluates end to end; malformed manifests, pickles and broken
+variants are refused; the command line explains itself."""
 
 import json
 import pickle
@@ -13,6 +14,8 @@ from ota_skill import episodes
 from ota_skill.bench import main as bench_main
 from ota_skill.leaderboard import read_results
 from ota_skill.submissions import SubmissionError, build_policy, read_manifest
+from ota_skill.submissions.__main__ import main as submissions_main
+from tests.submission_kit import make_submission
 
 EXAMPLE = Path(__file__).parents[1] / "leaderboard" / "submissions" / "scripted_waypoints"
 
@@ -37,7 +40,10 @@ def _edit(folder, **changes):
 
 @pytest.mark.parametrize("changes, message", [
     (dict(entry_point=None), "missing field 'entry_point'"),
-    (dict(tasks=["stack_blocks"]), "unknown task"),
+    (dict(tasks=["stack_blocks"]), r"unknown task\(s\) \['stack_blocks'\]: use one of \['basketball_in_hoop'"),
+    (dict(tasks=[]), "'tasks' is empty"),
+    (dict(observations=["state"]), r"observations \['state'\] cannot be declared; use some of \['segmentation'\]"),
+    (dict(name="ours"), "taken by the project's own methods"),
     (dict(entry_point="policy"), "module:Class"),
     (dict(weights="nope.safetensors"), "not found"),
     (dict(camera_set="left_shoulder"), "unknown camera set"),
@@ -101,3 +107,40 @@ def test_the_evaluate_entry_point_prints_metrics_and_writes_records(sub, tmp_pat
     with pytest.raises(SystemExit):
         evaluate_main(["--run", str(tmp_path)])  # no config.json: not a run directory
     assert "no config.json" in capsys.readouterr().err
+
+
+def test_the_command_line_prints_its_usage(capsys):
+    with pytest.raises(SystemExit) as info:
+        submissions_main(["--help"])
+    assert info.value.code == 0
+    out = capsys.readouterr().out
+    assert "usage: python3 -m ota_skill.submissions" in out and "validate" in out and "export" in out
+    with pytest.raises(SystemExit) as info:
+        submissions_main([])
+    assert info.value.code == 2 and "required" in capsys.readouterr().err
+
+
+def test_validate_accepts_the_example(capsys):
+    assert submissions_main(["validate", str(EXAMPLE), "--tasks", "press_switch"]) == 0
+    out = capsys.readouterr().out
+    assert "ok   manifest: 'scripted_waypoints'" in out and "ok   press_switch: observe -> [" in out
+    assert out.rstrip().endswith(": valid")
+
+
+@pytest.mark.parametrize("methods, problem", [
+    (dict(act="return torch.zeros(1, 7)"), "act(): returned shape (1, 7); expected (1, 8)"),
+    (dict(reset="raise ValueError('no reset for you')"), "reset(): raised ValueError: no reset for you"),
+])
+def test_validate_rejects_a_broken_variant_and_says_why(tmp_path, capsys, methods, problem):
+    sub = make_submission(tmp_path / "sub", **methods)
+    assert submissions_main(["validate", str(sub)]) == 1
+    out = capsys.readouterr().out
+    assert f"FAIL press_switch: submission 'stay_put', task 'press_switch', episode 0, step 0, {problem}" in out
+    assert out.rstrip().endswith("INVALID (1 problem)")
+
+
+def test_validate_reports_a_manifest_problem_without_running_code(tmp_path, capsys):
+    sub = make_submission(tmp_path / "sub")
+    (sub / "weights.safetensors").write_bytes(pickle.dumps({"scale": 1}))
+    assert submissions_main(["validate", str(sub)]) == 1
+    assert "FAIL weights:" in capsys.readouterr().out

@@ -95,9 +95,11 @@ class Contract:
 
     @staticmethod
     def _array(value, width: int, what: str) -> np.ndarray:
-        """A finite floating (1, width) array, or a ContractError saying which of those it is not."""
+        """A finite floating (1, width) array, or a ContractError saying which of those it is not; `value` is
+        the decoded array, or the name of the type returned instead of one (a str)."""
         if not isinstance(value, np.ndarray):
-            raise ContractError(f"returned a {type(value).__name__}; expected a float tensor of shape (1, {width})")
+            kind = value if isinstance(value, str) else type(value).__name__
+            raise ContractError(f"returned a {kind}; expected a float tensor of shape (1, {width}) {what}")
         if value.dtype.kind != "f":
             raise ContractError(f"returned dtype {value.dtype}; expected a float tensor (float32) of shape "
                                 f"(1, {width}) {what}")

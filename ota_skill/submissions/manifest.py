@@ -10,7 +10,8 @@
 runs use (`names.KNOWN_METHODS`, their display names) nor end in `HIDDEN_SUFFIX`. ``observations``
 declares what a non-privileged policy sees beyond the default (`contract.OBSERVATION_EXTRAS`);
 ``privileged: true`` marks a policy that reads the simulator. `fingerprint` hashes the manifest, every
-Python file of the folder and the weights: what a submission's run id stands for.
+file of the folder (code, weights, any data its code reads; not ``__pycache__``): what a submission's run id
+stands for.
 """
 
 from __future__ import annotations
@@ -124,8 +125,9 @@ def read_manifest(folder: str | Path) -> Submission:
 
 
 def fingerprint(sub: Submission) -> str:
-    """Hash of the manifest, every Python file of the folder (by relative path) and the weights."""
+    """Hash of every file of the folder (by relative path): the manifest, the code, the weights, their data."""
     h = hashlib.sha256()
-    for path in [sub.folder / MANIFEST, *sorted(sub.folder.rglob("*.py")), sub.weights]:
+    files = sorted(p for p in sub.folder.rglob("*") if p.is_file() and "__pycache__" not in p.parts)
+    for path in files:
         h.update(path.relative_to(sub.folder).as_posix().encode() + b"\0" + path.read_bytes() + b"\0")
     return h.hexdigest()

@@ -57,18 +57,36 @@ def _death(exitcode: int | None) -> str:
 
 
 class RemotePolicy:
-    """A submission's policy for one task in a separate process; `Policy` for the evaluator."""
+    """A submission's policy for one task at a time in a separate process; `Policy` for the evaluator."""
 
     def __init__(self, sub: Submission, task: str, limits: Limits = Limits(), contract: Contract | None = None):
-        if task not in sub.tasks:
-            raise SubmissionError(f"does not declare task {task!r} (it declares {list(sub.tasks)})", Where(sub.name))
-        self.sub, self.task, self.limits = sub, task, limits
+        self.sub, self.limits = sub, limits
         self.camera_set = sub.camera_set
-        self.contract = contract or Contract.of_task(task)
-        self.env = None
+        self._process = None
+        self._target(task, contract)
+        self._start()
+
+    def _target(self, task: str, contract: Contract | None = None) -> None:
+        """Aim at a declared task: its contract, no env bound, episode counting from the start."""
+        if task not in self.sub.tasks:
+            raise SubmissionError(f"does not declare task {task!r} (it declares {list(self.sub.tasks)})",
+                                  Where(self.sub.name))
+        self.task, self.contract, self.env = task, contract or Contract.of_task(task), None
         self.episode, self.step = -1, 0
         self._episode_started = 0.0
-        self._start()
+
+    def retarget(self, task: str) -> None:
+        """A fresh policy for another declared task, in the same process (a new one if it was stopped)."""
+        self._target(task)
+        if self.alive:
+            self.rebuild()
+        else:
+            self._start()
+
+    @property
+    def alive(self) -> bool:
+        """Whether the policy process runs."""
+        return self._process is not None and self._process.is_alive()
 
     # -- the process ----------------------------------------------------------------------------
     def _start(self) -> None:
@@ -150,9 +168,7 @@ class RemotePolicy:
         reply = self._call(request, where, self._deadline(), self._limit_name())
         value = reply.get("value")
         try:
-            if value is None:
-                raise ContractError(f"returned {reply.get('type', 'nothing')}; expected a float tensor")
-            return check(value)
+            return check(value if value is not None else str(reply.get("type")))
         except ContractError as e:
             self.close()
             raise SubmissionError(str(e), where) from None

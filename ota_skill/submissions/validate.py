@@ -16,7 +16,7 @@ from pathlib import Path
 
 from ota_skill.submissions.errors import SubmissionError
 from ota_skill.submissions.guard import load_weights
-from ota_skill.submissions.manifest import Submission, read_manifest, unknown_tasks
+from ota_skill.submissions.manifest import read_manifest, unknown_tasks
 from ota_skill.submissions.remote import Limits, RemotePolicy
 
 
@@ -45,30 +45,30 @@ class Report:
         return "\n".join([f"{self.folder}:", *self.lines, f"{self.folder}: {verdict}"])
 
 
-def check_task(sub: Submission, task: str, env, limits: Limits) -> str:
-    """One reset / observe / act of the submission on a built env of `task`; what it returned, in words."""
+def check_task(policy: RemotePolicy, env) -> str:
+    """One reset / observe / act of a policy on a built env of its task; what it returned, in words."""
     from ota_skill.evaluate import eval_seeds
-    policy = RemotePolicy(sub, task, limits)
-    try:
-        policy.bind(env)
-        obs, _ = env.reset(seed=eval_seeds(0, 1)[0])
-        policy.reset()
-        said = []
-        if env.unwrapped.observe_enabled:
-            view = policy.observe(obs)
-            obs, *_ = env.step({"view": view})
-            said.append(f"observe -> {[round(v, 3) for v in view[0].tolist()]}")
-        pose = policy.act(obs)
-        said.append(f"act -> {[round(v, 3) for v in pose[0].tolist()]}")
-        return ", ".join(said)
-    finally:
-        policy.close()
+    policy.bind(env)
+    obs, _ = env.reset(seed=eval_seeds(0, 1)[0])
+    policy.reset()
+    said = []
+    if env.unwrapped.observe_enabled:
+        view = policy.observe(obs)
+        obs, *_ = env.step({"view": view})
+        said.append(f"observe -> {[round(v, 3) for v in view[0].tolist()]}")
+    pose = policy.act(obs)
+    said.append(f"act -> {[round(v, 3) for v in pose[0].tolist()]}")
+    return ", ".join(said)
 
 
 def validate(folder: str | Path, task_names: list[str] | None = None, limits: Limits = Limits(),
-             envs: Mapping[str, object] | None = None) -> Report:
-    """Validate a submission folder (on `task_names`, default all it declares); `envs` maps a task to a built
-    env to use (left open), the others are built and closed here."""
+             envs: Mapping[str, object] | None = None, policy: RemotePolicy | None = None) -> Report:
+    """Validate a submission folder (on `task_names`, default all it declares).
+
+    `envs` maps a task to a built env to use (left open), the others are built and closed here; `policy`
+    is a running `RemotePolicy` of the same submission to check (left running, retargeted to each task),
+    else one is started here and stopped at the end.
+    """
     report = Report(Path(folder))
     try:
         sub = read_manifest(folder)
@@ -87,17 +87,24 @@ def validate(folder: str | Path, task_names: list[str] | None = None, limits: Li
     if problem := unknown_tasks(selected, sub.tasks):
         report.add("tasks", f"{problem} (the tasks this submission declares)")
         return report
+    own_policy = policy is None
     for task in selected:
         env = (envs or {}).get(task)
-        own = env is None
+        own_env = env is None
         try:
-            if own:
+            if policy is None:
+                policy = RemotePolicy(sub, task, limits)
+            else:
+                policy.retarget(task)
+            if own_env:
                 from ota_skill import tasks
                 env = tasks.make(task, camera_set=sub.camera_set, render_backend="cpu")
-            report.add(f"{task}: {check_task(sub, task, env, limits)}")
+            report.add(f"{task}: {check_task(policy, env)}")
         except SubmissionError as e:
             report.add(task, str(e))
         finally:
-            if own and env is not None:
+            if own_env and env is not None:
                 env.close()
+    if own_policy and policy is not None:
+        policy.close()
     return report
