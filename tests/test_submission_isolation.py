@@ -1,6 +1,7 @@
 """The policy runs in its own process: hangs, crashes and memory are stopped with a clear error; it sees only
 what the contract gives it; what comes back is decoded without pickle."""
 
+import re
 import time
 
 import numpy as np
@@ -47,9 +48,9 @@ def test_the_episode_limit_stops_a_slow_policy_between_steps(tmp_path):
 
 
 @pytest.mark.parametrize("body, message", [
-    ("os._exit(3)", "the policy process died: it exited with code 3"),
-    ("os.kill(os.getpid(), 9)", "the policy process died: it was killed by SIGKILL (the system kills a process "
-                                "that runs out of memory so)"),
+    ("os._exit(3)", re.escape("the policy process died: it exited with code 3")),
+    ("os.kill(os.getpid(), 9)", re.escape("the policy process died: it was killed by SIGKILL (the system kills a "
+                                          "process that runs out of memory so)")),
     ("return np.ones((8, 2 ** 30))", r"raised MemoryError: Unable to allocate 64.0 GiB .* \(the policy process may "
                                      r"use at most 2 GiB\)"),
 ])

@@ -27,6 +27,8 @@ class WireError(ValueError):
 
 def _to_numpy(value) -> np.ndarray:
     """A torch tensor or numpy array as a contiguous numpy array of one of `DTYPES`."""
+    if torch.is_tensor(value) and str(value.dtype).removeprefix("torch.") not in DTYPES:
+        raise WireError(f"array of dtype {value.dtype} cannot be sent; use one of {DTYPES}")
     array = value.detach().cpu().numpy() if torch.is_tensor(value) else np.asarray(value)
     if array.dtype.name not in DTYPES:
         raise WireError(f"array of dtype {value.dtype} cannot be sent; use one of {DTYPES}")
