@@ -11,6 +11,7 @@ The folder is written beside its final place and renamed there, so nothing half-
 from __future__ import annotations
 
 import json
+import os
 import shutil
 import tempfile
 from pathlib import Path
@@ -87,6 +88,8 @@ def export(run_dir: str | Path, folder: str | Path, name: str | None = None,
                                    f"python3 -m ota_skill.submissions export."}
         atomic_write_text(staging / MANIFEST, json.dumps(manifest, indent=2) + "\n")
         read_manifest(staging)
+        os.chmod(staging / "weights.safetensors", 0o644)
+        os.chmod(staging, 0o755)
         staging.rename(folder)
     finally:
         shutil.rmtree(staging, ignore_errors=True)
