@@ -73,7 +73,8 @@ class RemotePolicy:
                                   Where(self.sub.name))
         self.task, self.contract, self.env = task, contract or Contract.of_task(task), None
         self.episode, self.step = -1, 0
-        self._episode_started = 0.0
+        self._episode_used = 0.0
+        """Seconds the policy's calls of this episode have taken so far (the evaluator's own time not counted)."""
 
     def retarget(self, task: str) -> None:
         """A fresh policy for another declared task, in the same process (a new one if it was stopped)."""
@@ -128,12 +129,12 @@ class RemotePolicy:
     def reset(self) -> None:
         """Start a new episode."""
         self.episode, self.step = self.episode + 1, 0
-        self._episode_started = time.monotonic()
+        self._episode_used = 0.0
         request = {"cmd": "reset"}
         if self.sub.privileged and self.env is not None:
             base = self.env.unwrapped
             request.update(seed=int(base._episode_seed[0]), state=base.get_state_dict())
-        self._call(request, self._where("reset"), self._deadline(), self._limit_name())
+        self._timed(request, self._where("reset"))
 
     def observe(self, obs: dict) -> torch.Tensor:
         """Next viewpoint (1, 2), checked."""
@@ -149,15 +150,12 @@ class RemotePolicy:
     def _where(self, call: str) -> Where:
         return Where(self.sub.name, self.task, max(self.episode, 0), self.step, call)
 
-    def _deadline(self) -> float:
-        """When the current call must have answered: the step limit, or the episode's remaining time."""
-        return min(time.monotonic() + self.limits.step_seconds, self._episode_started + self.limits.episode_seconds)
-
-    def _limit_name(self) -> str:
-        step_end = time.monotonic() + self.limits.step_seconds
-        episode_end = self._episode_started + self.limits.episode_seconds
-        return (f"the per-step limit of {self.limits.step_seconds:g} s" if step_end <= episode_end
-                else f"the per-episode limit of {self.limits.episode_seconds:g} s")
+    def _budget(self) -> tuple[float, str]:
+        """Seconds the next call may take, and which limit that is: the step's, or what is left of the episode's."""
+        left = self.limits.episode_seconds - self._episode_used
+        if self.limits.step_seconds <= left:
+            return self.limits.step_seconds, f"the per-step limit of {self.limits.step_seconds:g} s"
+        return max(left, 0.0), f"the per-episode limit of {self.limits.episode_seconds:g} s"
 
     def _checked(self, call: str, obs: dict, check) -> torch.Tensor:
         """Send a call with the visible observation; the reply checked by `check`."""
@@ -165,13 +163,22 @@ class RemotePolicy:
         if self.sub.privileged and self.env is not None:
             request["state"] = self.env.unwrapped.get_state_dict()
         where = self._where(call)
-        reply = self._call(request, where, self._deadline(), self._limit_name())
+        reply = self._timed(request, where)
         value = reply.get("value")
         try:
             return check(value if value is not None else str(reply.get("type")))
         except ContractError as e:
             self.close()
             raise SubmissionError(str(e), where) from None
+
+    def _timed(self, request: dict, where: Where) -> dict:
+        """One call within the episode's budget; its time counts against the episode."""
+        seconds, limit = self._budget()
+        started = time.monotonic()
+        try:
+            return self._call(request, where, started + seconds, limit)
+        finally:
+            self._episode_used += time.monotonic() - started
 
     def _call(self, request: dict, where: Where, deadline: float, limit: str) -> dict:
         """One request and its reply."""
