@@ -25,7 +25,7 @@ def test_an_exported_run_evaluates_as_the_run_itself(c2f_run, tmp_path, make_env
     assert json.loads((folder / "run.json").read_text())["method"] == "c2f_front"
     env = make_env(TASK, camera_set="front", render_backend="cpu")
     own = evaluate(load_policy(c2f_run, "cpu"), TASK, 0, 2, env=env)
-    policy = build_policy(sub, TASK)
+    policy = build_policy(sub, TASK, env=env)
     try:
         policy.bind(env)
         exported = evaluate(policy, TASK, 0, 2, env=env)

@@ -18,6 +18,8 @@ from ota_skill.submissions.__main__ import main as submissions_main
 from tests.submission_kit import make_submission
 
 EXAMPLE = Path(__file__).parents[1] / "leaderboard" / "submissions" / "scripted_waypoints"
+EXPORTED = EXAMPLE.with_name("c2f_front_quick_export")
+"""The second example: a quick run of C2F (front) on press_switch, exported (`submissions export`)."""
 
 
 @pytest.fixture
@@ -120,10 +122,11 @@ def test_the_command_line_prints_its_usage(capsys):
     assert info.value.code == 2 and "required" in capsys.readouterr().err
 
 
-def test_validate_accepts_the_example(capsys):
-    assert submissions_main(["validate", str(EXAMPLE), "--tasks", "press_switch"]) == 0
+@pytest.mark.parametrize("example, said", [(EXAMPLE, "observe -> ["), (EXPORTED, "act -> [")])
+def test_validate_accepts_both_examples(capsys, example, said):
+    assert submissions_main(["validate", str(example), "--tasks", "press_switch"]) == 0
     out = capsys.readouterr().out
-    assert "ok   manifest: 'scripted_waypoints'" in out and "ok   press_switch: observe -> [" in out
+    assert f"ok   manifest: '{example.name}'" in out and f"ok   press_switch: {said}" in out
     assert out.rstrip().endswith(": valid")
 
 

@@ -16,7 +16,7 @@ modules, each with one job:
 - `evaluation`: the benchmark protocol on a submission, with progress and resume;
 - `export`: a trained run packaged as a non-privileged submission.
 
-`build_policy(sub, task)` is the `RemotePolicy` the evaluator uses (`ota_skill.evaluate --submission`).
+`build_policy(sub, task)` is the validated `RemotePolicy` the evaluator uses (`ota_skill.evaluate --submission`).
 """
 
 from ota_skill.submissions.errors import SubmissionError, Where
@@ -25,10 +25,18 @@ from ota_skill.submissions.manifest import MANIFEST, Submission, fingerprint, re
 from ota_skill.submissions.remote import Limits, RemotePolicy
 
 
-def build_policy(sub: Submission, task: str, limits: Limits = Limits()) -> RemotePolicy:
-    """A submission's policy for one task, running in its own process (weights checked here first)."""
+def build_policy(sub: Submission, task: str, limits: Limits = Limits(), env=None) -> RemotePolicy:
+    """A submission's policy for one task, running in its own process, validated first (`validate.validate` on
+    `task`, on `env` when given); SubmissionError with the report when it is not valid."""
+    from ota_skill.submissions.validate import validate
     load_weights(sub.weights)
-    return RemotePolicy(sub, task, limits)
+    policy = RemotePolicy(sub, task, limits)
+    report = validate(sub.folder, [task], limits, {task: env} if env is not None else None, policy)
+    if not report.ok:
+        policy.close()
+        raise SubmissionError("validation failed, nothing evaluated:\n" + report.text())
+    policy.retarget(task)
+    return policy
 
 
 __all__ = ["MANIFEST", "Limits", "RemotePolicy", "Submission", "SubmissionError", "Where", "build_policy",
