@@ -51,7 +51,7 @@ class Server:
     """The policy process's state: the imported class, its weights, the built policy, the replica env."""
 
     def __init__(self, spec: dict):
-        self.spec, self.policy, self.replica = spec, None, None
+        self.spec, self.policy, self.replica, self.replica_task = spec, None, None, None
         self.weights = load_weights(spec["weights"])
         with no_unpickling():
             module_name, cls_name = spec["entry_point"].split(":")
@@ -73,8 +73,10 @@ class Server:
         if missing:
             raise TypeError(f"{self.spec['entry_point']}: the policy has no {', '.join(m + '()' for m in missing)}")
         if self.spec["privileged"]:
-            if self.replica is None or self.replica_task != task:
+            if self.replica_task != task:
                 from ota_skill import tasks
+                if self.replica is not None:
+                    self.replica.close()
                 self.replica = tasks.make(task, camera_set=self.spec["camera_set"], obs_mode="state",
                                           render_backend="cpu")
                 self.replica_task = task
