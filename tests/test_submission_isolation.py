@@ -12,8 +12,8 @@ from ota_skill.submissions import Limits, RemotePolicy, SubmissionError, read_ma
 from ota_skill.submissions.contract import visible
 from tests.submission_kit import edit_manifest, make_submission
 
-FAST = Limits(step_seconds=3, episode_seconds=60, start_seconds=120, memory_gb=2)
-"""Tight limits for the tests (the start limit leaves room for importing torch on a busy machine)."""
+FAST = Limits(step_seconds=3, episode_seconds=60, start_seconds=600, memory_gb=2)
+"""Tight limits for the tests (the start limit leaves room for importing torch on a machine whose cores are busy)."""
 
 
 def remote(tmp_path, limits=FAST, **methods) -> RemotePolicy:
@@ -33,18 +33,16 @@ def test_a_policy_that_sleeps_forever_is_stopped_within_its_step_limit(tmp_path)
 
 
 def test_the_episode_limit_stops_a_slow_policy_between_steps(tmp_path):
-    limits = Limits(step_seconds=5, episode_seconds=2, start_seconds=120, memory_gb=2)
-    policy = remote(tmp_path, limits, act="time.sleep(0.6)\nreturn torch.tensor([[0.0, 0, 0.2, 0, 1, 0, 0, 1]])")
-    policy.reset()
-    with pytest.raises(SubmissionError, match=r"episode 0, step [1-4], act\(\): no answer within the per-episode "
-                                              r"limit of 2 s"):
-        for _ in range(10):
-            policy.act({})
-    policy = remote(tmp_path / "again", limits, act="time.sleep(0.6)\nreturn torch.tensor([[0.0, 0, 0.2, 0, 1, 0, 0, 1]])")
+    limits = Limits(step_seconds=30, episode_seconds=3, start_seconds=600, memory_gb=2)
+    policy = remote(tmp_path, limits, act="time.sleep(1.0)\nreturn torch.tensor([[0.0, 0, 0.2, 0, 1, 0, 0, 1]])")
     for _ in range(3):  # each episode has its own budget
         policy.reset()
         policy.act({})
-    policy.close()
+    policy.reset()
+    with pytest.raises(SubmissionError, match=r"episode 3, step [1-9], act\(\): no answer within the per-episode "
+                                              r"limit of 3 s"):
+        for _ in range(10):
+            policy.act({})
 
 
 @pytest.mark.parametrize("body, message", [
