@@ -8,8 +8,10 @@ invalid action: the executor's ``ik_failed`` / ``out_of_workspace``) or in a tim
 ``not_reached`` step (a motion blocked by contact) is recorded and the episode goes on.
 
 A policy needs only the environment interface (``Policy``): ``observe`` returns a viewpoint
-(N, 2) for the observe phase (active methods), ``act`` a gripper target (N, 8). Targets are
-clipped into the env's action space (the workspace box, a unit quaternion, gripper in [0, 1]).
+(N, 2) for the observe phase (active methods), ``act`` a gripper target (N, 8). A trained run's
+targets are clipped into the env's action space (the workspace box, a unit quaternion, gripper in
+[0, 1]); a submission's outputs are checked first (`ota_skill.submissions.contract`: wrong shapes,
+non-finite or out-of-range values raise `SubmissionError`), so the clip changes nothing for them.
 
 Per act step the evaluator records whether the step interacted (a task body or joint moved
 by more than the env's ``INTERACTION_THRESHOLD``) and, for active methods, the ROI occupancy
