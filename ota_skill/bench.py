@@ -51,10 +51,10 @@ DEFAULT_SEEDS = PROTOCOL_SEEDS
 so that quick's 8 x 8 grid is 64 runs."""
 Recorded = list[tuple[list[EpisodeRecord], str]]
 """Per results row, its episodes' records and the camera set they were evaluated with."""
-ESTIMATED_SECONDS = {"smoke": 60, "quick": 105, "paper": 6 * 3600}
-"""Rough wall time of one run (train + evaluate) per profile, for the plan: smoke and quick on
-2 CPU cores (quick: 47-151 s, 103 s on average, over the 64-run grid at 6418d4f), paper on one GPU
-(a guess; see README)."""
+ESTIMATED_SECONDS = {"smoke": 60, "quick": 130, "paper": 6 * 3600}
+"""Rough wall time per run (train + evaluate) in the plan, whichever executor: smoke and quick on 2 CPU
+cores (quick: the 64-run grid took about 137 min with 2 Ray workers of one thread, 2.1-2.2 min per run, the
+Oracle's about 4), paper on one GPU (a guess; see README)."""
 
 
 @functools.cache
