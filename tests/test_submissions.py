@@ -1,7 +1,6 @@
 """Community submissions: the example validates and evaluates end to end; malformed manifests, pickles and broken
 variants are refused; the command line explains itself."""
 
-import json
 import pickle
 import shutil
 from pathlib import Path
@@ -15,7 +14,7 @@ from ota_skill.bench import main as bench_main
 from ota_skill.leaderboard import read_results
 from ota_skill.submissions import SubmissionError, build_policy, read_manifest
 from ota_skill.submissions.__main__ import main as submissions_main
-from tests.submission_kit import make_submission
+from tests.submission_kit import edit_manifest, make_submission
 
 EXAMPLE = Path(__file__).parents[1] / "leaderboard" / "submissions" / "scripted_waypoints"
 EXPORTED = EXAMPLE.with_name("c2f_front_quick_export")
@@ -27,17 +26,6 @@ def sub(tmp_path):
     folder = tmp_path / "sub"
     shutil.copytree(EXAMPLE, folder)
     return folder
-
-
-def _edit(folder, **changes):
-    path = folder / "submission.json"
-    data = json.loads(path.read_text())
-    for k, v in changes.items():
-        if v is None:
-            data.pop(k)
-        else:
-            data[k] = v
-    path.write_text(json.dumps(data))
 
 
 @pytest.mark.parametrize("changes, message", [
@@ -52,13 +40,13 @@ def _edit(folder, **changes):
     (dict(colour="red"), "unknown field"),
 ])
 def test_malformed_manifests_fail_with_clear_messages(sub, changes, message):
-    _edit(sub, **changes)
+    edit_manifest(sub, **changes)
     with pytest.raises(SubmissionError, match=message):
         read_manifest(sub)
 
 
 def test_bad_entry_point_class_is_reported(sub):
-    _edit(sub, entry_point="policy:NoSuchPolicy")
+    edit_manifest(sub, entry_point="policy:NoSuchPolicy")
     with pytest.raises(SubmissionError, match="no class 'NoSuchPolicy'"):
         build_policy(read_manifest(sub), "press_switch")
 
@@ -74,7 +62,7 @@ def test_code_that_unpickles_is_refused(sub):
     (sub / "sneaky.py").write_text(
         "import pickle\nclass Sneaky:\n    def __init__(self, weights, task):\n"
         "        pickle.loads(b'\\x80\\x04K\\x01.')\n")
-    _edit(sub, entry_point="sneaky:Sneaky")
+    edit_manifest(sub, entry_point="sneaky:Sneaky")
     with pytest.raises(SubmissionError, match="unpickle"):
         build_policy(read_manifest(sub), "press_switch")
     assert pickle.loads(pickle.dumps(1)) == 1  # the guard is lifted afterwards
