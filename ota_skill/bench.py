@@ -136,11 +136,6 @@ def differences(saved: dict, current: dict) -> str:
     return ", ".join(parts)
 
 
-def video_dir(root: str | Path, profile: str, task: str, method: str, seed: int) -> Path:
-    """Where `--video` puts the episodes of one (profile, task, method or submission, seed)."""
-    return Path(root) / "videos" / profile / task / method / f"seed{seed}"
-
-
 def execute(run: Run, runs_root: str, use_wandb: bool = False,
             video: bool = False) -> tuple[list[dict], list[dict], Recorded]:
     """Train (or resume / reuse) and evaluate one run; returns its results and viewpoint rows and its records."""
@@ -149,7 +144,10 @@ def execute(run: Run, runs_root: str, use_wandb: bool = False,
     if not trained(run, run_dir):
         train(run.task, run.method, run.seed, run.profile, run_dir, resume=True, use_wandb=use_wandb, progress=False)
     policy = load_policy(run_dir)
-    videos = video_dir(runs_root, run.profile, run.task, run.method, run.seed) if video else None
+    videos = None
+    if video:
+        from ota_skill.video import video_dir
+        videos = video_dir(runs_root, run.profile, run.task, run.method, run.seed)
     records = evaluate(policy, run.task, run.seed, run.episodes, video_dir=videos)
     key = dict(method=run.method, task=run.task, seed=run.seed, profile=run.profile)
     row = leaderboard.result_row(summarise(records), episodes=run.episodes, updates=policy.meta["updates"],

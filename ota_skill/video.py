@@ -33,6 +33,11 @@ SCENE_SIZE = 512
 """Height of a frame (px): the human-render camera's image size (`ActiveCameraEnv`)."""
 
 
+def video_dir(root: str | Path, profile: str, task: str, method: str, seed: int) -> Path:
+    """Where `--video` puts the episodes of one (profile, task, method or submission, seed index)."""
+    return Path(root) / "videos" / profile / task / method / f"seed{seed}"
+
+
 class EpisodeVideo:
     """Frames of one episode, written to `path` by `finish`."""
 

@@ -122,8 +122,8 @@ def _evaluate(sub: Submission, policy: RemotePolicy, task_names: list[str], prof
                               desc=f"{sub.name} {task} seed{seed}", leave=False):
                     video = None
                     if videos_root is not None:
-                        from ota_skill.video import EpisodeVideo
-                        video = EpisodeVideo(Path(videos_root) / "videos" / profile / task / method / f"seed{seed}"
+                        from ota_skill.video import EpisodeVideo, video_dir
+                        video = EpisodeVideo(video_dir(videos_root, profile, task, method, seed)
                                              / f"episode{e:03d}_seed{env_seeds[e]}.mp4", task)
                     policy.episode = e - 1  # reset() starts episode e
                     records.append(run_episode(env, policy, env_seeds[e], video))
