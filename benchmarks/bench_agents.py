@@ -68,11 +68,11 @@ def bench(width: int, latent: int, batch: int, iters: int, device: torch.device)
     layer = agent.layer
     buffer = filled_buffer(layer, 2 * batch, np.random.default_rng(0))
     sample = buffer.sample(batch)
-    n = layer.config.name
-    vox = sample[f"{n}_voxels"].to(device, torch.float32)
-    prop = sample[f"{n}_proprio"].to(device)
-    next_vox = sample[f"{n}_next_voxels"].to(device, torch.float32)
-    next_prop = sample[f"{n}_next_proprio"].to(device)
+    k = layer.config.keys
+    vox = sample[k.voxels].to(device, torch.float32)
+    prop = sample[k.proprio].to(device)
+    next_vox = sample[k.next_voxels].to(device, torch.float32)
+    next_prop = sample[k.next_proprio].to(device)
 
     def fwd_bwd() -> None:
         q_map, head = layer.online(vox, prop)

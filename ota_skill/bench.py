@@ -51,10 +51,6 @@ DEFAULT_SEEDS = PROTOCOL_SEEDS
 so that quick's 8 x 8 grid is 64 runs."""
 Recorded = list[tuple[list[EpisodeRecord], str]]
 """Per results row, its episodes' records and the camera set they were evaluated with."""
-ESTIMATED_SECONDS = {"smoke": 60, "quick": 130, "paper": 6 * 3600}
-"""Rough wall time per run (train + evaluate) in the plan, whichever executor: smoke and quick on 2 CPU
-cores (quick: the 64-run grid took about 137 min with 2 Ray workers of one thread, 2.1-2.2 min per run, the
-Oracle's about 4), paper on one GPU (a guess; see README)."""
 
 
 @functools.cache
@@ -268,7 +264,7 @@ def main(argv=None) -> int:
             p.error(str(e))
         done = finished_ids(results)
         todo = [r for r in runs if r.run_id() not in done]
-        est = len(todo) * ESTIMATED_SECONDS[args.profile]
+        est = len(todo) * PROFILES[args.profile].seconds_per_run
         print(f"plan: {len(runs)} runs ({len(runs) - len(todo)} already finished), profile {args.profile}, "
               f"{runs[0].episodes} episodes per seed, executor {args.executor}; "
               f"estimated {est / 60:.0f} min", flush=True)

@@ -31,17 +31,20 @@ class Profile:
     """Updates between checkpoints."""
     log_every: int = 100
     """Updates between metrics rows."""
+    seconds_per_run: float = 6 * 3600
+    """What one benchmark run (train + evaluate one task and method) is planned to take (s): quick as measured
+    by the last grid (137 min for 64 runs on 2 Ray workers); paper a guess of 6 GPU-hours, never measured."""
 
 
 PROFILES: dict[str, Profile] = {
     "smoke": Profile("smoke", dict(width=8, latent=4, dense_feats=32, batch_size=4, updates=6, replay_capacity=256,
                                    replay_ratio=12, warmup=4, augment_every_n=4, occupancy_stride=8,
                                    occupancy_samples=16),
-                     max_demos=2, checkpoint_every=2, log_every=1),
+                     max_demos=2, checkpoint_every=2, log_every=1, seconds_per_run=60),
     "quick": Profile("quick", dict(width=8, latent=4, batch_size=8, updates=200, replay_capacity=4096,
                                    replay_ratio=80, warmup=16, augment_every_n=3, occupancy_stride=4,
                                    occupancy_samples=32, n_step=10, l1_lambda=0.3),
-                     lr_scale=4.0, checkpoint_every=50, log_every=10),
+                     lr_scale=4.0, checkpoint_every=50, log_every=10, seconds_per_run=130),
     "paper": Profile("paper"),
 }
 """Training profiles by name (the CLI's `--profile`), smallest first."""

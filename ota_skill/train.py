@@ -19,7 +19,7 @@ A run directory holds `config.json` (the resolved method config, task, seed, pro
 with `--wandb`, a wandb run (offline unless logged in; `WANDB_MODE` wins). `--resume` continues from
 the checkpoint: weights, optimiser, counters and RNG states come back; the replay is refilled from the
 demos (its online part is not checkpointed: at the paper's scale it is tens of GB), and metrics rows
-newer than the checkpoint are dropped. `load_policy(run_dir)` gives the evaluation-facing `Policy`.
+newer than the checkpoint are dropped. `load_policy(run_dir)` gives the evaluation-facing `TrainedPolicy`.
 
 Profiles (`ota_skill.profiles`) override the scale fields of a method config and may scale its learning
 rates: `paper` (the released settings; for a CUDA GPU), `quick` (the CPU default, about 2 minutes for one
@@ -37,7 +37,7 @@ import sys
 import time
 from collections import deque
 from collections.abc import Callable, Iterator
-from dataclasses import replace
+from dataclasses import asdict, dataclass, field, replace
 from pathlib import Path
 
 import numpy as np
@@ -48,9 +48,10 @@ from safetensors.torch import load_file, save_file
 from ota_skill import tasks
 from ota_skill.agents import augment, losses, rewards
 from ota_skill.agents.methods import MethodConfig, load_method
+from ota_skill.agents.qattention import TASK_REWARD
 from ota_skill.agents.replay import PrioritizedReplayBuffer
-from ota_skill.agents.stack import Policy, Stack
-from ota_skill.demos.__main__ import collect
+from ota_skill.agents.stack import Stack, TrainedPolicy
+from ota_skill.demos.collection import collect
 from ota_skill.demos.storage import DEFAULT_ROOT, DemoStore, task_version
 from ota_skill.files import atomic_path, atomic_write_text
 from ota_skill.profiles import PROFILES, Profile, get_profile
@@ -155,10 +156,10 @@ class OnlineRunner:
         self.steps += 1
         truncated = truncated | (self.steps >= ActiveCameraEnv.MAX_STEPS)
         nbv_aux, nbp_aux = self.aux_rewards(obs_t, obs_v, obs_n, roi, info)
-        n, p = stack.nbv.layer_config.name, stack.nbp.layer_config.name
         success = info["success"].float().cpu()
-        self.pending = ({**{k: v.cpu() for k, v in rows.items()}, "reward": augment.TERMINAL_REWARD * success,
-                         f"{n}_aux_reward": nbv_aux.cpu(), f"{p}_aux_reward": nbp_aux.cpu()},
+        self.pending = ({**{k: v.cpu() for k, v in rows.items()}, TASK_REWARD.name: augment.TERMINAL_REWARD * success,
+                         **stack.nbv.layer_config.keys.row(aux_reward=nbv_aux.cpu()),
+                         **stack.nbp.layer_config.keys.row(aux_reward=nbp_aux.cpu())},
                         terminated.cpu(), truncated.cpu() & ~terminated.cpu())
         if not bool(terminated[0] | truncated[0]):
             self.obs = obs_n
@@ -178,10 +179,9 @@ class OnlineRunner:
         row, terminal, timeout = pending
         row = dict(row)
         for layer in (self.stack.nbv, self.stack.nbp):
-            n = layer.layer_config.name
-            for part in ("voxels", "proprio"):
-                key = f"{n}_next_{part}"
-                row[key] = (next_rows[f"{n}_{part}"] if next_rows is not None else preview[key]).cpu()
+            k = layer.layer_config.keys
+            for key, now in ((k.next_voxels, k.voxels), (k.next_proprio, k.proprio)):
+                row[key] = (next_rows[now] if next_rows is not None else preview[key]).cpu()
         return row, terminal, timeout
 
     def aux_rewards(self, obs_t, obs_v, obs_n, roi, info) -> tuple[torch.Tensor, torch.Tensor]:
@@ -275,6 +275,149 @@ def run_config(task: str, method: str | MethodConfig, seed: int, profile: str | 
             "config": cfg.to_dict()}
 
 
+def open_run(run_dir: Path, resolved: dict, resume: bool) -> bool:
+    """Create `run_dir` and write its `config.json`; whether a checkpoint is to be restored.
+
+    A directory that holds a run needs `resume` (FileExistsError), and resuming needs the same config (ValueError).
+    """
+    run_dir.mkdir(parents=True, exist_ok=True)
+    has_checkpoint = (run_dir / CHECKPOINT).exists()
+    if has_checkpoint and not resume:
+        raise FileExistsError(f"{run_dir} already holds a run: pass resume=True (--resume) or another run_dir")
+    if has_checkpoint and json.loads((run_dir / "config.json").read_text()) != resolved:
+        raise ValueError(f"{run_dir}: the saved config differs from this one; cannot resume")
+    atomic_write_text(run_dir / "config.json", json.dumps(resolved, indent=1))
+    return has_checkpoint
+
+
+@dataclass
+class Counters:
+    """A run's progress; every checkpoint's metadata holds it (with the replay RNG state)."""
+
+    updates: int = 0
+    """Updates done."""
+    episodes: int = 0
+    """Online episodes finished."""
+    online_transitions: int = 0
+    """Online act steps added to the replay."""
+    env_episode: int = 0
+    """Training episodes started (the next one's seed index)."""
+    demo_transitions: int = 0
+    """Demo transitions the replay was filled with."""
+    successes: list[float] = field(default_factory=list)
+    """Outcomes of the latest `SUCCESS_WINDOW` online episodes."""
+    wall_s: float = 0.0
+    """Seconds spent in the update loop, over resumes."""
+    finished: bool = False
+    """All updates done."""
+
+
+class Trainer:
+    """One run's learner (stack, replay, online runner) and bookkeeping; `train` calls its steps in order."""
+
+    def __init__(self, cfg: MethodConfig, prof: Profile, run_dir: Path, replay_rng: np.random.Generator,
+                 device: str, callback: Callable[[str, dict], None] | None):
+        self.cfg, self.prof, self.run_dir, self.replay_rng, self.callback = cfg, prof, run_dir, replay_rng, callback
+        self.stack = Stack(cfg)
+        self.stack.build(training=True, device=device)
+        self.replay = PrioritizedReplayBuffer(self.stack.replay_elements(), cfg.replay_capacity, cfg.replay_alpha,
+                                              cfg.replay_beta, rng=replay_rng)
+        self.counters = Counters()
+        self.env = self.runner = self.log = self.bar = None
+        self.clock = time.time()
+
+    def fill(self, task: str, episodes: list, demo_rng: np.random.Generator) -> None:
+        """Open the env (online episodes; fixed cameras re-render the demos) and add the demo transitions."""
+        if self.cfg.online or not self.cfg.active:
+            self.env = make_env(task, self.cfg.camera_set)
+        self.counters.demo_transitions = fill_demos(self.stack, self.replay, episodes, demo_rng, self.env)
+
+    def restore(self) -> None:
+        """Weights, optimisers, the torch and replay RNGs and the counters from the run's checkpoint."""
+        tensors, meta = read_checkpoint(self.run_dir)
+        torch.set_rng_state(tensors.pop("rng.torch"))
+        self.stack.load_state_dict(tensors)
+        self.replay_rng.bit_generator.state = meta.pop("replay_rng")
+        self.counters = Counters(**{**asdict(self.counters), **meta})
+
+    def start(self, base_seed: int, log: MetricsLog, progress: bool, name: str) -> None:
+        """The online runner (env seeds `base_seed` + k, from the counters on), the log and the progress bar."""
+        c = self.counters
+        if self.cfg.online:
+            seeds = (base_seed + k for k in range(c.env_episode, 10**9))
+            self.runner = OnlineRunner(self.env, self.stack, seeds, deterministic=self.cfg.explore_std == 0)
+            self.runner.successes.extend(c.successes)
+            self.runner.episodes = c.episodes
+        self.log = log
+        if progress:
+            from tqdm import tqdm
+            self.bar = tqdm(total=self.cfg.updates, initial=c.updates, desc=name, unit="upd", dynamic_ncols=True)
+        self.clock = time.time() - c.wall_s
+
+    def collect(self) -> None:
+        """Online act steps while the replay is short of warm-up or above the replay ratio."""
+        c, cfg, runner = self.counters, self.cfg, self.runner
+        while runner is not None and (len(self.replay) < cfg.warmup
+                                      or cfg.batch_size * (c.updates + 1) > cfg.replay_ratio * max(c.online_transitions, 1)):
+            started = runner.obs is None
+            episode = runner.step()
+            if episode is not None:
+                self.replay.add(*self.stack.n_step_rows(*episode))
+                c.online_transitions += len(episode[1])
+            c.env_episode += started
+            if runner.episode_log is not None:
+                c.episodes, c.successes = runner.episodes, list(runner.successes)
+                self.log.write({"update": c.updates, "episode": runner.episodes, **runner.episode_log})
+                runner.episode_log = None
+        if len(self.replay) < cfg.warmup:
+            raise RuntimeError(f"{cfg.name}: {len(self.replay)} transitions (< warmup {cfg.warmup}) and no online episodes")
+
+    def update(self) -> dict[str, float]:
+        """One update of the stack on a prioritised batch; the batch's priorities follow its TD errors."""
+        batch = self.replay.sample(self.cfg.batch_size)
+        logs = self.stack.update(self.counters.updates, batch)
+        if self.stack.priorities is not None:
+            self.replay.update_priorities(batch["indices"], self.stack.priorities.detach().cpu())
+        self.counters.updates += 1
+        self.counters.wall_s = time.time() - self.clock
+        return logs
+
+    def log_update(self, logs: dict[str, float]) -> None:
+        """A metrics row every `log_every` updates (and at the last), the progress bar, then the caller's callback."""
+        c = self.counters
+        rate = float(np.mean(c.successes)) if c.successes else math.nan
+        if c.updates % self.prof.log_every == 0 or c.updates == self.cfg.updates:
+            self.log.write({"update": c.updates, "episode": c.episodes, "train/online_transitions": c.online_transitions,
+                            "train/replay": len(self.replay), "train/success_rate": rate, "train/wall_s": c.wall_s,
+                            **logs})
+        if self.bar is not None:
+            self.bar.update(1)
+            self.bar.set_postfix(episodes=c.episodes, success=f"{rate:.2f}")
+        self._event("update")
+
+    def checkpoint(self, force: bool = False) -> None:
+        """Write the checkpoint every `checkpoint_every` updates, at the last, or when forced."""
+        c = self.counters
+        if force or c.updates % self.prof.checkpoint_every == 0 or c.updates == self.cfg.updates:
+            c.finished = c.updates == self.cfg.updates
+            save_checkpoint(self.run_dir, self.stack, asdict(c), self.replay_rng)
+            self._event("checkpoint")
+
+    def _event(self, event: str) -> None:
+        """Tell the caller's callback (which may raise to stop the run)."""
+        if self.callback is not None:
+            self.callback(event, asdict(self.counters))
+
+    def close(self) -> None:
+        """Close the progress bar, the log and the env."""
+        if self.bar is not None:
+            self.bar.close()
+        if self.log is not None:
+            self.log.close()
+        if self.env is not None:
+            self.env.close()
+
+
 def train(task: str, method: str, seed: int = 0, profile: str | Profile = "quick", run_dir: str | Path | None = None,
           resume: bool = False, use_wandb: bool = False, demo_root: str | Path = DEFAULT_ROOT,
           device: str | None = None, progress: bool = True,
@@ -288,121 +431,48 @@ def train(task: str, method: str, seed: int = 0, profile: str | Profile = "quick
     tasks.env_id(task)
     cfg, prof = resolve(method, profile), get_profile(profile)
     name = f"{task}__{cfg.name}__{seed}__{prof.name}"
-    run_dir = Path(run_dir or Path("runs") / name)
-    run_dir.mkdir(parents=True, exist_ok=True)
-    resolved = run_config(task, method, seed, profile)
-    has_checkpoint = (run_dir / CHECKPOINT).exists()
-    if has_checkpoint and not resume:
-        raise FileExistsError(f"{run_dir} already holds a run: pass resume=True (--resume) or another run_dir")
-    if resume and has_checkpoint:
-        saved = json.loads((run_dir / "config.json").read_text())
-        if saved != resolved:
-            raise ValueError(f"{run_dir}: the saved config differs from this one; cannot resume")
-        if read_checkpoint(run_dir)[1].get("finished"):
-            return run_dir
-    atomic_write_text(run_dir / "config.json", json.dumps(resolved, indent=1))
-
-    # Seeding: once, here.
-    torch.manual_seed(seed)
+    run_dir, resolved = Path(run_dir or Path("runs") / name), run_config(task, method, seed, profile)
+    restore = open_run(run_dir, resolved, resume)
+    if restore and read_checkpoint(run_dir)[1].get("finished"):
+        return run_dir
+    torch.manual_seed(seed)  # seeding: once, here
     demo_rng, replay_rng = (np.random.default_rng([seed, k]) for k in (1, 2))
-    device = device or default_device()
-
-    stack = Stack(cfg)
-    stack.build(training=True, device=device)
-    replay = PrioritizedReplayBuffer(stack.replay_elements(), cfg.replay_capacity, cfg.replay_alpha,
-                                     cfg.replay_beta, rng=replay_rng)
-    episodes = demo_episodes(task, cfg.demos, demo_root)
-    env = make_env(task, cfg.camera_set) if (cfg.online or not cfg.active) else None
-    demo_count = fill_demos(stack, replay, episodes, demo_rng, env)
-    counters = {"updates": 0, "episodes": 0, "online_transitions": 0, "env_episode": 0, "demo_transitions": demo_count,
-                "successes": [], "wall_s": 0.0}
-    if resume and has_checkpoint:
-        tensors, meta = read_checkpoint(run_dir)
-        torch.set_rng_state(tensors.pop("rng.torch"))
-        stack.load_state_dict(tensors)
-        replay_rng.bit_generator.state = meta.pop("replay_rng")
-        counters.update(meta)
-    base_seed = TRAIN_SEED_OFFSET * (seed + 1)
-    seeds = (base_seed + k for k in range(counters["env_episode"], 10**9))
-    runner = OnlineRunner(env, stack, seeds, deterministic=cfg.explore_std == 0) if cfg.online else None
-    if runner is not None:
-        runner.successes.extend(counters["successes"])
-        runner.episodes = counters["episodes"]
-
-    wandb_run = _wandb_run(run_dir, name, resolved) if use_wandb else None
-    log = MetricsLog(run_dir, counters["updates"] if resume and has_checkpoint else None, wandb_run)
-    bar = None
-    if progress:
-        from tqdm import tqdm
-        bar = tqdm(total=cfg.updates, initial=counters["updates"], desc=name, unit="upd", dynamic_ncols=True)
-    start = time.time() - counters["wall_s"]
-    log.write({"update": counters["updates"], "episode": counters["episodes"], "train/setup_s": time.time() - began,
-               "train/demo_transitions": demo_count})
+    trainer = Trainer(cfg, prof, run_dir, replay_rng, device or default_device(), callback)
     try:
-        while counters["updates"] < cfg.updates:
-            # Online data first, while the replay is short of warm-up or above the replay ratio.
-            while runner is not None and (len(replay) < cfg.warmup or cfg.batch_size * (counters["updates"] + 1)
-                                          > cfg.replay_ratio * max(counters["online_transitions"], 1)):
-                started = runner.obs is None
-                episode = runner.step()
-                if episode is not None:
-                    replay.add(*stack.n_step_rows(*episode))
-                    counters["online_transitions"] += len(episode[1])
-                counters["env_episode"] += started
-                if runner.episode_log is not None:
-                    counters["episodes"] = runner.episodes
-                    counters["successes"] = list(runner.successes)
-                    log.write({"update": counters["updates"], "episode": runner.episodes, **runner.episode_log})
-                    runner.episode_log = None
-            if len(replay) < cfg.warmup:
-                raise RuntimeError(f"{cfg.name}: {len(replay)} transitions (< warmup {cfg.warmup}) and no online episodes")
-            batch = replay.sample(cfg.batch_size)
-            logs = stack.update(counters["updates"], batch)
-            if stack.priorities is not None:
-                replay.update_priorities(batch["indices"], stack.priorities.detach().cpu())
-            counters["updates"] += 1
-            counters["wall_s"] = time.time() - start
-            rate = float(np.mean(counters["successes"])) if counters["successes"] else math.nan
-            if counters["updates"] % prof.log_every == 0 or counters["updates"] == cfg.updates:
-                log.write({"update": counters["updates"], "episode": counters["episodes"],
-                           "train/online_transitions": counters["online_transitions"], "train/replay": len(replay),
-                           "train/success_rate": rate, "train/wall_s": counters["wall_s"], **logs})
-            if bar is not None:
-                bar.update(1)
-                bar.set_postfix(episodes=counters["episodes"], success=f"{rate:.2f}")
-            if callback is not None:
-                callback("update", dict(counters))
-            if counters["updates"] % prof.checkpoint_every == 0 or counters["updates"] == cfg.updates:
-                counters["finished"] = counters["updates"] == cfg.updates
-                save_checkpoint(run_dir, stack, counters, replay_rng)
-                if callback is not None:
-                    callback("checkpoint", dict(counters))
+        trainer.fill(task, demo_episodes(task, cfg.demos, demo_root), demo_rng)
+        if restore:
+            trainer.restore()
+        log = MetricsLog(run_dir, trainer.counters.updates if restore else None,
+                         _wandb_run(run_dir, name, resolved) if use_wandb else None)
+        trainer.start(TRAIN_SEED_OFFSET * (seed + 1), log, progress, name)
+        log.write({"update": trainer.counters.updates, "episode": trainer.counters.episodes,
+                   "train/setup_s": time.time() - began, "train/demo_transitions": trainer.counters.demo_transitions})
+        while trainer.counters.updates < cfg.updates:
+            trainer.collect()
+            trainer.log_update(trainer.update())
+            trainer.checkpoint()
         if not (run_dir / CHECKPOINT).exists():
-            save_checkpoint(run_dir, stack, {**counters, "finished": True}, replay_rng)
+            trainer.checkpoint(force=True)
     finally:
-        if bar is not None:
-            bar.close()
-        log.close()
-        if env is not None:
-            env.close()
+        trainer.close()
     return run_dir
 
 
-def load_policy(run_dir: str | Path, device: str | None = None) -> Policy:
-    """The greedy `Policy` of a trained run (its last checkpoint), for the evaluation protocol."""
+def load_policy(run_dir: str | Path, device: str | None = None) -> TrainedPolicy:
+    """The greedy `TrainedPolicy` of a trained run (its last checkpoint), for the evaluation protocol."""
     run_dir = Path(run_dir)
     resolved = json.loads((run_dir / "config.json").read_text())
     stack = Stack(MethodConfig.from_dict(resolved["config"]))
     stack.build(training=False, device=device or default_device())
     tensors, meta = read_checkpoint(run_dir)
     stack.load_state_dict({k: v for k, v in tensors.items() if ".online." in k})
-    return Policy(stack, {k: resolved[k] for k in ("task", "method", "seed", "profile")}
+    return TrainedPolicy(stack, {k: resolved[k] for k in ("task", "method", "seed", "profile")}
                   | {"updates": meta["updates"], "finished": bool(meta.get("finished"))})
 
 
 # -- demo-action accuracy ----------------------------------------------------------------------------
 @torch.no_grad()
-def keyframe_accuracy(policy: Policy, task: str, seeds: list[int], root=DEFAULT_ROOT) -> dict[str, float]:
+def keyframe_accuracy(policy: TrainedPolicy, task: str, seeds: list[int], root=DEFAULT_ROOT) -> dict[str, float]:
     """How often the greedy layers reproduce the keyframe actions of demos `seeds` (raw transitions, no jitter).
 
     NBP: its input is the post-NBV keyframe view cropped around the true target's depth-0 voxel; scored are
@@ -426,11 +496,11 @@ def keyframe_accuracy(policy: Policy, task: str, seeds: list[int], root=DEFAULT_
         rows, terminal, _ = augment.demo_rows(probe, ep, plan, env)
         finals.append(terminal)
         for layer in (stack.nbv, stack.nbp):
-            n = layer.layer_config.name
-            q_map, head_q = layer.layer.online(rows[f"{n}_voxels"].to(layer.layer.device, torch.float32),
-                                               rows[f"{n}_proprio"].to(layer.layer.device))
+            n, k = layer.layer_config.name, layer.layer_config.keys
+            q_map, head_q = layer.layer.online(rows[k.voxels].to(layer.layer.device, torch.float32),
+                                               rows[k.proprio].to(layer.layer.device))
             index, bins = losses.argmax_voxel(q_map).cpu(), losses.argmax_heads(head_q, layer.layer_config.head_bins).cpu()
-            label_index, label_bins = rows[f"{n}_voxel_index"], rows[f"{n}_head_bins"]
+            label_index, label_bins = rows[k.voxel_index], rows[k.head_bins]
             hits.setdefault(f"{n}/voxel", []).append((index == label_index).all(-1))
             hits.setdefault(f"{n}/voxel_within_1", []).append(((index - label_index).abs() <= 1).all(-1))
             for k, head in enumerate(layer.layer_config.head_names):

@@ -22,7 +22,7 @@ import pandas as pd
 import torch
 
 from ota_skill import tasks
-from ota_skill.demos.__main__ import collect
+from ota_skill.demos.collection import collect
 from ota_skill.demos.storage import DEFAULT_ROOT, DemoStore, task_version
 from ota_skill.evaluate import roi_entropy_of
 from ota_skill.files import atomic_write

@@ -66,11 +66,11 @@ def test_heads_shapes_at_width_16():
     assert nbv.layer_config.head_bins == (11, 55) and nbp.layer_config.head_bins == (72, 72, 72, 2)
     for agent, action_dim, heads in ((nbv, 2, 2), (nbp, 8, 4)):
         rows = agent.act(obs)
-        q_map, head_q = agent.layer.online(rows.replay_elements[f"{agent.layer_config.name}_voxels"].float(),
-                                           rows.replay_elements[f"{agent.layer_config.name}_proprio"])
+        keys = agent.layer_config.keys
+        q_map, head_q = agent.layer.online(rows.replay_elements[keys.voxels].float(), rows.replay_elements[keys.proprio])
         assert q_map.shape == (3, 16, 16, 16) and head_q.shape == (3, sum(agent.layer_config.head_bins))
         assert rows.action.shape == (3, action_dim)
-        assert rows.replay_elements[f"{agent.layer_config.name}_head_bins"].shape == (3, heads)
+        assert rows.replay_elements[keys.head_bins].shape == (3, heads)
     PAPER_GRID.validate(nbv.act(obs).action)
 
 

@@ -11,7 +11,7 @@ import torch
 
 from ota_skill import names
 from ota_skill.agents.methods import BASELINES_DIR, MethodConfig, load_method
-from ota_skill.agents.stack import Policy, Stack, bc_loss
+from ota_skill.agents.stack import Stack, TrainedPolicy, bc_loss
 from ota_skill.sim.active_env import Phase
 from ota_skill.train import CHECKPOINT, PROFILES, load_policy, main, read_checkpoint, resolve, run_config, train
 
@@ -89,7 +89,7 @@ def test_stack_acts_in_both_phases(method):
     cfg = resolve(method, "smoke")
     stack = Stack(cfg)
     stack.build(training=False)
-    policy = Policy(stack)
+    policy = TrainedPolicy(stack)
     policy.reset()
     gen = torch.Generator().manual_seed(0)
     if cfg.active:

@@ -47,6 +47,7 @@ import numpy as np
 import torch
 
 from ota_skill.agents import rewards
+from ota_skill.agents.qattention import TASK_REWARD
 from ota_skill.demos.record import STAGES, DemoEpisode, Frame
 from ota_skill.vision.occupancy import OccupancyConfig
 from ota_skill.vision.voxels import NBP_CROP_HALF_EXTENT
@@ -294,7 +295,7 @@ def demo_rows(stack, episode: DemoEpisode, plan: Sequence[DemoTransition],
 
     start, view, nxt, next_view = col("start"), col("view_frame"), col("next_frame"), col("next_view_frame")
     inp = stack.inputs(obs)
-    scene_voxels, scene_proprio = stack.nbv_inputs(inp)
+    scene_voxels, scene_proprio = stack.nbv.inputs(inp)
     views = inp["view"]
     index, bins, centre = stack.encode_roi(label("roi_label"), label("view_label"), views[start])
     nbp_voxels, nbp_proprio = stack.nbp_inputs(_take(inp, view), centre)
@@ -314,13 +315,12 @@ def demo_rows(stack, episode: DemoEpisode, plan: Sequence[DemoTransition],
         if cfg.choose_view:
             before, after = stats.entropy_of(start, target, cfg.roi_size), stats.entropy_of(view, target, cfg.roi_size)
             nbv_aux += rewards.entropy_reward(before, after, cfg.entropy_k)
-    n, p = stack.nbv.layer_config.name, stack.nbp.layer_config.name
-    rows = {f"{n}_voxels": scene_voxels[start].half(), f"{n}_proprio": scene_proprio[start],
-            f"{n}_voxel_index": index, f"{n}_head_bins": bins, f"{n}_aux_reward": nbv_aux,
-            f"{n}_next_voxels": scene_voxels[nxt].half(), f"{n}_next_proprio": scene_proprio[nxt],
-            f"{p}_voxels": nbp_voxels.half(), f"{p}_proprio": nbp_proprio, f"{p}_voxel_index": nbp_index,
-            f"{p}_head_bins": nbp_bins, f"{p}_aux_reward": nbp_aux,
-            f"{p}_next_voxels": next_voxels.half(), f"{p}_next_proprio": next_proprio,
-            "reward": torch.tensor([x.reward for x in plan], dtype=torch.float32)}
+    rows = {**stack.nbv.layer_config.keys.row(
+                voxels=scene_voxels[start].half(), proprio=scene_proprio[start], voxel_index=index, head_bins=bins,
+                aux_reward=nbv_aux, next_voxels=scene_voxels[nxt].half(), next_proprio=scene_proprio[nxt]),
+            **stack.nbp.layer_config.keys.row(
+                voxels=nbp_voxels.half(), proprio=nbp_proprio, voxel_index=nbp_index, head_bins=nbp_bins,
+                aux_reward=nbp_aux, next_voxels=next_voxels.half(), next_proprio=next_proprio),
+            TASK_REWARD.name: torch.tensor([x.reward for x in plan], dtype=torch.float32)}
     terminal = torch.tensor([x.terminal for x in plan])
     return {k: v.cpu() for k, v in rows.items()}, terminal, torch.zeros(t, dtype=torch.bool)

@@ -10,14 +10,13 @@ world by the inverse alignment; NBP crops around it.
 
 from __future__ import annotations
 
-from collections.abc import Mapping
 from dataclasses import dataclass, field, replace
 
 import torch
 
-from ota_skill.agents.base import ActResult
 from ota_skill.agents.discretise import bins_to_viewpoint, index_to_position, position_to_index, viewpoint_to_bins
-from ota_skill.agents.qattention import LayerAgent, QAttentionConfig, aligned_inputs
+from ota_skill.agents.qattention import QAttentionConfig
+from ota_skill.agents.scene import SceneAgent
 from ota_skill.sim.viewpoints import GRIDS
 from ota_skill.vision.alignment import align_points, unalign_points
 
@@ -37,7 +36,7 @@ class NBVConfig:
     """Learner settings; name and head layout are set from the grid."""
 
 
-class NBVAgent(LayerAgent):
+class NBVAgent(SceneAgent):
     """Chooses an ROI voxel and the next camera viewpoint from the current view."""
 
     def __init__(self, config: NBVConfig):
@@ -52,18 +51,6 @@ class NBVAgent(LayerAgent):
         """Scene grid bounds (n, 6) in the aligned frame (the alignment keeps the centre fixed)."""
         centre = torch.tensor(self.centre, device=self.layer.device).repeat(2)
         return (torch.tensor(self.config.scene_bounds, device=self.layer.device) + centre).expand(n, 6)
-
-    def act(self, obs: Mapping[str, torch.Tensor], deterministic: bool = True) -> ActResult:
-        """obs: points (N, P, 3), rgb (N, P, 3), valid (N, P), proprio (N, 12), view (N, 2) -> goal view (N, 2)."""
-        dev = self.layer.device
-        centre, phi = self.frame(obs["view"])
-        bounds = self.bounds(phi.shape[0])
-        voxels, proprio = aligned_inputs(obs["points"].to(dev), obs["rgb"].to(dev), obs["valid"].to(dev),
-                                         obs["proprio"].to(dev, torch.float32), bounds, centre, phi,
-                                         self.layer_config.voxel_size)
-        index, bins = self.layer.act(voxels, proprio, deterministic)
-        roi, goal = self.decode(index, bins, obs["view"])
-        return ActResult(goal, self.replay_row(voxels, proprio, index, bins), {"roi": roi})
 
     def decode(self, index: torch.Tensor, bins: torch.Tensor, view: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
         """ROI voxel (N, 3) + viewpoint bins (N, 2) -> world ROI centre (N, 3) and world goal view (N, 2) rad."""

@@ -15,6 +15,7 @@ import json
 from collections.abc import Mapping
 from dataclasses import asdict, dataclass
 from pathlib import Path
+from typing import NamedTuple
 
 import numpy as np
 import torch
@@ -41,6 +42,34 @@ TASK_REWARD = ReplayElement("reward", (), np.float32)
 """The shared task reward (success stored as 100), declared once for both layers."""
 SHAPE_FIELDS = ("name", "head_bins", "width", "latent", "voxel_size", "dense_feats")
 """Config fields a checkpoint must match to load."""
+
+
+class LayerKeys(NamedTuple):
+    """The replay-row fields of one layer, named `<layer>_<field>` (e.g. `nbp_voxels`); `LayerKeys.of("nbp")`."""
+
+    voxels: str
+    """Voxel grid the layer saw (float16)."""
+    proprio: str
+    """Aligned proprio vector (12,)."""
+    voxel_index: str
+    """Chosen voxel (3,)."""
+    head_bins: str
+    """Chosen bin of each head (K,)."""
+    aux_reward: str
+    """The layer's auxiliary reward."""
+    next_voxels: str
+    """Voxel grid of the next state (float16)."""
+    next_proprio: str
+    """Proprio of the next state."""
+
+    @classmethod
+    def of(cls, layer: str) -> LayerKeys:
+        """The keys of the layer named `layer`."""
+        return cls(*(f"{layer}_{f}" for f in cls._fields))
+
+    def row(self, **fields) -> dict:
+        """Values by field name -> values by this layer's keys, e.g. ``row(voxels=v)`` -> ``{"nbp_voxels": v}``."""
+        return {getattr(self, name): value for name, value in fields.items()}
 
 
 @dataclass(frozen=True)
@@ -84,6 +113,11 @@ class QAttentionConfig:
         if self.width % 4 or self.width <= 0:
             raise ValueError(f"width must be a positive multiple of 4, got {self.width}")
 
+    @property
+    def keys(self) -> LayerKeys:
+        """This layer's replay-row keys."""
+        return LayerKeys.of(self.name)
+
 
 class QAttentionLayer:
     """Online + target Q-attention nets with greedy acting and a double-DQN update."""
@@ -100,15 +134,15 @@ class QAttentionLayer:
 
     def replay_elements(self) -> list[ReplayElement]:
         """This layer's replay fields (voxels stored as float16); the shared `TASK_REWARD` is declared apart."""
-        n, s = self.config.name, self.config.voxel_size
+        k, s = self.config.keys, self.config.voxel_size
         grid = (VOXEL_CHANNELS, s, s, s)
-        return [ReplayElement(f"{n}_voxels", grid, np.float16),
-                ReplayElement(f"{n}_proprio", (PROPRIO_DIM,), np.float32),
-                ReplayElement(f"{n}_voxel_index", (3,), np.int64),
-                ReplayElement(f"{n}_head_bins", (len(self.config.head_bins),), np.int64),
-                ReplayElement(f"{n}_aux_reward", (), np.float32),
-                ReplayElement(f"{n}_next_voxels", grid, np.float16),
-                ReplayElement(f"{n}_next_proprio", (PROPRIO_DIM,), np.float32)]
+        return [ReplayElement(k.voxels, grid, np.float16),
+                ReplayElement(k.proprio, (PROPRIO_DIM,), np.float32),
+                ReplayElement(k.voxel_index, (3,), np.int64),
+                ReplayElement(k.head_bins, (len(self.config.head_bins),), np.int64),
+                ReplayElement(k.aux_reward, (), np.float32),
+                ReplayElement(k.next_voxels, grid, np.float16),
+                ReplayElement(k.next_proprio, (PROPRIO_DIM,), np.float32)]
 
     @torch.no_grad()
     def act(self, voxels: torch.Tensor, proprio: torch.Tensor,
@@ -125,14 +159,14 @@ class QAttentionLayer:
         """One double-DQN step on a replay batch; keeps `last_priorities` (N,) for the buffer; returns log scalars."""
         if not self.training:
             raise RuntimeError(f"layer {self.config.name!r} was built with training=False: it has no target net")
-        c, n = self.config, self.config.name
+        c, n, keys = self.config, self.config.name, self.config.keys
 
         def get(key: str, dtype: torch.dtype = torch.float32) -> torch.Tensor:
             return batch[key].to(self.device, dtype, non_blocking=True)
 
-        voxels, proprio = get(f"{n}_voxels"), get(f"{n}_proprio")
-        index, bins = get(f"{n}_voxel_index", torch.long), get(f"{n}_head_bins", torch.long)
-        reward = c.reward_scale * get("reward") + get(f"{n}_aux_reward")
+        voxels, proprio = get(keys.voxels), get(keys.proprio)
+        index, bins = get(keys.voxel_index, torch.long), get(keys.head_bins, torch.long)
+        reward = c.reward_scale * get(TASK_REWARD.name) + get(keys.aux_reward)
         terminal = get("terminal")
         steps = get(RETURN_STEPS.name) if RETURN_STEPS.name in batch else torch.ones_like(reward)
         weights = get("weights") if "weights" in batch else torch.ones_like(reward)
@@ -143,9 +177,9 @@ class QAttentionLayer:
             boot = terminal < 0.5
             next_value = torch.zeros_like(reward)
             if boot.any():
-                rows = boot.to(batch[f"{n}_next_voxels"].device)
-                next_voxels = batch[f"{n}_next_voxels"][rows].to(self.device, torch.float32)
-                next_proprio = batch[f"{n}_next_proprio"][rows].to(self.device, torch.float32)
+                rows = boot.to(batch[keys.next_voxels].device)
+                next_voxels = batch[keys.next_voxels][rows].to(self.device, torch.float32)
+                next_proprio = batch[keys.next_proprio][rows].to(self.device, torch.float32)
                 q_next_online, head_next_online = self.online(next_voxels, next_proprio)
                 q_next_target, head_next_target = self.target(next_voxels, next_proprio)
                 next_value[boot] = losses.double_q_next_value(q_next_online, head_next_online, q_next_target,
@@ -253,9 +287,7 @@ class LayerAgent(Agent):
     def replay_row(self, voxels: torch.Tensor, proprio: torch.Tensor, index: torch.Tensor,
                    bins: torch.Tensor) -> dict[str, torch.Tensor]:
         """The act-time replay fields of this layer (the trainer adds rewards and the next observation)."""
-        n = self.layer_config.name
-        return {f"{n}_voxels": voxels.half(), f"{n}_proprio": proprio, f"{n}_voxel_index": index,
-                f"{n}_head_bins": bins}
+        return self.layer_config.keys.row(voxels=voxels.half(), proprio=proprio, voxel_index=index, head_bins=bins)
 
     def save(self, path: str | Path) -> None:
         """Write the layer's safetensors file."""

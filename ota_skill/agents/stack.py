@@ -8,7 +8,7 @@ into one world point cloud and builds the 12-d proprio vector. `act` answers the
 (`obs["extra"]["phase"]`): a viewpoint (N, 2) in observe, a pose (N, 8) in act; the replay fields of
 the current step accumulate in `step_rows`. `update` is the double-DQN update of both layers (`td`)
 or the cross-entropy of their Q-maps and heads against the demo actions (`bc`, `bc_loss`).
-`Policy` is the evaluation-facing face: `reset`, `observe(obs) -> view`, `act(obs) -> pose`, `roi`.
+`TrainedPolicy` is the evaluation-facing face (it implements `ota_skill.evaluate.Policy`): `reset`, `observe(obs) -> view`, `act(obs) -> pose`, `roi`.
 """
 
 from __future__ import annotations
@@ -23,12 +23,13 @@ from safetensors.torch import load_file, save_file
 
 from ota_skill.agents import losses
 from ota_skill.agents.base import ActResult, Agent
-from ota_skill.agents.discretise import index_to_position, normalise_viewpoint, position_to_index
+from ota_skill.agents.discretise import normalise_viewpoint
 from ota_skill.agents.methods import MethodConfig
 from ota_skill.agents.nbp import NBPAgent, NBPConfig
 from ota_skill.agents.nbv import NBVAgent, NBVConfig
 from ota_skill.files import atomic_path
 from ota_skill.agents.qattention import TASK_REWARD, LayerAgent, QAttentionConfig, aligned_inputs
+from ota_skill.agents.scene import ROIAgent, SceneAgent
 from ota_skill.agents.returns import RETURN_STEPS, n_step_rows
 from ota_skill.sim.active_env import ActiveCameraEnv, Phase
 from ota_skill.sim.viewpoints import GRIDS
@@ -40,43 +41,6 @@ CPU_MEMORY_FORMAT = torch.channels_last_3d
 """Conv weight layout on CPU: channels-last makes a width-16 update about a quarter faster (same values)."""
 WORKSPACE_MARGIN = 1e-3
 """Pose targets are clamped this far inside the env's workspace (m), as a crop may reach past it."""
-
-
-class ROIAgent(LayerAgent):
-    """C2FARM's coarse depth (and the Oracle's ROI inference): a 16^3 ROI voxel over the 1 m scene, no heads."""
-
-    def __init__(self, scene_bounds, centre, layer: QAttentionConfig):
-        self.scene_bounds, self.centre, self.align = tuple(scene_bounds), tuple(centre), False
-        self.layer_config = replace(layer, name="nbv", head_bins=(), head_names=())
-
-    def bounds(self, n: int) -> torch.Tensor:
-        """Scene grid bounds (n, 6) in the world frame."""
-        c = torch.tensor(self.centre, device=self.layer.device).repeat(2)
-        return (torch.tensor(self.scene_bounds, device=self.layer.device) + c).expand(n, 6)
-
-    def act(self, obs: Mapping[str, torch.Tensor], deterministic: bool = True) -> ActResult:
-        """obs: points, rgb, valid, proprio, view -> world ROI centre (N, 3) (also info['roi'])."""
-        voxels, proprio = self.inputs(obs)
-        index, bins = self.layer.act(voxels, proprio, deterministic)
-        roi = self.decode(index)
-        return ActResult(roi, self.replay_row(voxels, proprio, index, bins), {"roi": roi})
-
-    def inputs(self, obs: Mapping[str, torch.Tensor]) -> tuple[torch.Tensor, torch.Tensor]:
-        """Scene voxels (N, 10, S, S, S) and proprio (N, 12) of a preprocessed observation."""
-        dev = self.layer.device
-        centre, phi = self.frame(obs["view"])
-        return aligned_inputs(obs["points"].to(dev), obs["rgb"].to(dev), obs["valid"].to(dev),
-                              obs["proprio"].to(dev, torch.float32), self.bounds(phi.shape[0]), centre, phi,
-                              self.layer_config.voxel_size)
-
-    def decode(self, index: torch.Tensor) -> torch.Tensor:
-        """ROI voxel (N, 3) -> its world centre (N, 3)."""
-        return index_to_position(index.to(self.layer.device), self.bounds(index.shape[0]), self.layer_config.voxel_size)
-
-    def encode(self, roi: torch.Tensor) -> torch.Tensor:
-        """World ROI points (N, 3) -> ROI voxel (N, 3)."""
-        return position_to_index(roi.to(self.layer.device, torch.float32), self.bounds(roi.shape[0]),
-                                 self.layer_config.voxel_size)
 
 
 def bc_loss(q_map: torch.Tensor, head_q: torch.Tensor, index: torch.Tensor, bins: torch.Tensor,
@@ -108,6 +72,7 @@ class Stack(Agent):
                                 gamma=config.gamma, l1_lambda=config.l1_lambda, reward_scale=config.reward_scale,
                                 explore_std=config.explore_std)
         align = config.align and self.active
+        self.nbv: SceneAgent
         if config.choose_view:
             self.nbv = NBVAgent(NBVConfig(scene_bounds=SCENE_BOUNDS, grid=config.viewpoint_grid, align=align,
                                           layer=replace(base, lr=config.nbv_lr)))
@@ -179,16 +144,6 @@ class Stack(Agent):
         return {"points": points, "rgb": rgb, "valid": valid, "proprio": proprio_of(extra, self.grid),
                 "view": extra["camera"].float()}
 
-    def nbv_inputs(self, inp: Mapping[str, torch.Tensor]) -> tuple[torch.Tensor, torch.Tensor]:
-        """Depth-0 voxels and aligned proprio of preprocessed inputs."""
-        if isinstance(self.nbv, ROIAgent):
-            return self.nbv.inputs(inp)
-        dev = self.nbv.layer.device
-        centre, phi = self.nbv.frame(inp["view"])
-        return aligned_inputs(inp["points"].to(dev), inp["rgb"].to(dev), inp["valid"].to(dev),
-                              inp["proprio"].to(dev, torch.float32), self.nbv.bounds(phi.shape[0]), centre, phi,
-                              self.nbv.layer_config.voxel_size)
-
     def nbp_inputs(self, inp: Mapping[str, torch.Tensor], roi: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
         """Depth-1 voxels (crop around world roi (N, 3)) and aligned proprio of preprocessed inputs."""
         dev = self.nbp.layer.device
@@ -199,9 +154,6 @@ class Stack(Agent):
 
     def encode_roi(self, roi: torch.Tensor, goal: torch.Tensor, view: torch.Tensor):
         """Depth-0 label: world ROI (N, 3), goal view (N, 2) from view (N, 2) -> (index, bins, ROI voxel centre)."""
-        if isinstance(self.nbv, ROIAgent):
-            index = self.nbv.encode(roi)
-            return index, index.new_zeros(index.shape[0], 0), self.nbv.decode(index)
         index, bins = self.nbv.encode(roi, goal, view)
         return index, bins, self.nbv.decode(index, bins, view)[0]
 
@@ -210,9 +162,9 @@ class Stack(Agent):
         inp = self.inputs(obs)
         res = self.nbv.act(inp, True)
         voxels, proprio = self.nbp_inputs(inp, res.info["roi"])
-        n, p = self.nbv.layer_config.name, self.nbp.layer_config.name
-        return {f"{n}_next_voxels": res.replay_elements[f"{n}_voxels"], f"{n}_next_proprio": res.replay_elements[f"{n}_proprio"],
-                f"{p}_next_voxels": voxels.half(), f"{p}_next_proprio": proprio}
+        n = self.nbv.layer_config.keys
+        return {**n.row(next_voxels=res.replay_elements[n.voxels], next_proprio=res.replay_elements[n.proprio]),
+                **self.nbp.layer_config.keys.row(next_voxels=voxels.half(), next_proprio=proprio)}
 
     def clamp_pose(self, action: torch.Tensor) -> torch.Tensor:
         """Pose actions (N, 8) with the position clamped inside the env's workspace."""
@@ -229,18 +181,18 @@ class Stack(Agent):
 
     def n_step_rows(self, rows: Mapping[str, torch.Tensor], terminal: torch.Tensor, timeout: torch.Tensor):
         """Rows of whole chains (a demo's, or one online episode) with the method's `n_step` returns."""
-        layers = (self.nbv.layer_config.name, self.nbp.layer_config.name)
-        rewards = [TASK_REWARD.name, *(f"{n}_aux_reward" for n in layers)]
-        nexts = [f"{n}_next_{part}" for n in layers for part in ("voxels", "proprio")]
+        layers = (self.nbv.layer_config.keys, self.nbp.layer_config.keys)
+        rewards = [TASK_REWARD.name, *(k.aux_reward for k in layers)]
+        nexts = [key for k in layers for key in (k.next_voxels, k.next_proprio)]
         return n_step_rows(rows, terminal, timeout, self.config.n_step, self.config.gamma, rewards, nexts)
 
     @staticmethod
     def bc_update(agent: LayerAgent, batch: Mapping[str, torch.Tensor]) -> dict[str, float]:
         """One cross-entropy step of a layer on its demo labels."""
-        layer, n = agent.layer, agent.layer_config.name
+        layer, n, k = agent.layer, agent.layer_config.name, agent.layer_config.keys
         dev = layer.device
-        q_map, head_q = layer.online(batch[f"{n}_voxels"].to(dev, torch.float32), batch[f"{n}_proprio"].to(dev))
-        loss = bc_loss(q_map, head_q, batch[f"{n}_voxel_index"].to(dev), batch[f"{n}_head_bins"].to(dev),
+        q_map, head_q = layer.online(batch[k.voxels].to(dev, torch.float32), batch[k.proprio].to(dev))
+        loss = bc_loss(q_map, head_q, batch[k.voxel_index].to(dev), batch[k.head_bins].to(dev),
                        agent.layer_config.head_bins).mean()
         layer.optimizer.zero_grad(set_to_none=True)
         loss.backward()
@@ -259,7 +211,7 @@ class Stack(Agent):
             a.layer.load_state_dict({k[len(p):]: v for k, v in state.items() if k.startswith(p)})
 
 
-class Policy:
+class TrainedPolicy:
     """A trained method as the evaluation protocol drives it (greedy, no learning)."""
 
     def __init__(self, stack: Stack, meta: Mapping | None = None):

@@ -3,7 +3,7 @@
 The folder gets the run's greedy weights (the online networks of its last checkpoint) as
 ``weights.safetensors``, ``run.json`` (the run's resolved method config, task, seed, profile and
 updates) and a small ``policy.py`` (`POLICY_CODE`) that rebuilds the policy through the package's public
-API (`ota_skill.agents.methods.MethodConfig`, `ota_skill.agents.stack.Stack` and `Policy`), as
+API (`ota_skill.agents.methods.MethodConfig`, `ota_skill.agents.stack.Stack` and `TrainedPolicy`), as
 `ota_skill.train.load_policy` does; then the manifest: one task, the run's camera set, not privileged.
 The folder is written beside its final place and renamed there, so nothing half-written is left.
 """
@@ -32,13 +32,13 @@ import json
 from pathlib import Path
 
 from ota_skill.agents.methods import MethodConfig
-from ota_skill.agents.stack import Policy, Stack
+from ota_skill.agents.stack import Stack, TrainedPolicy
 
 RUN = json.loads((Path(__file__).parent / "run.json").read_text())
 """The exported run: its method config, task, method, seed, profile and updates."""
 
 
-class TrainedRun(Policy):
+class TrainedRun(TrainedPolicy):
     """The run's greedy policy (both Q-attention layers, no learning)."""
 
     def __init__(self, weights: dict, task: str):

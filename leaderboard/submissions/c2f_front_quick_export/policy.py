@@ -8,13 +8,13 @@ import json
 from pathlib import Path
 
 from ota_skill.agents.methods import MethodConfig
-from ota_skill.agents.stack import Policy, Stack
+from ota_skill.agents.stack import Stack, TrainedPolicy
 
 RUN = json.loads((Path(__file__).parent / "run.json").read_text())
 """The exported run: its method config, task, method, seed, profile and updates."""
 
 
-class TrainedRun(Policy):
+class TrainedRun(TrainedPolicy):
     """The run's greedy policy (both Q-attention layers, no learning)."""
 
     def __init__(self, weights: dict, task: str):
