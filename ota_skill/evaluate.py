@@ -89,22 +89,24 @@ def clip_pose(env: ActiveCameraEnv, pose: torch.Tensor) -> torch.Tensor:
     return torch.cat([pose[:, :3], quat / quat.norm(dim=-1, keepdim=True).clamp(min=1e-6), pose[:, 7:]], -1)
 
 
-def roi_entropy_of(env: ActiveCameraEnv, obs: dict, centre: torch.Tensor, camera: str = "active") -> float:
-    """Mean binary entropy (bits) of the ROI cube (``ROI_SIZE``) around centre (1, 3) seen by one camera in obs."""
+def roi_entropy_of(env: ActiveCameraEnv, obs: dict, centre: torch.Tensor, camera: str = "active", env_index: int = 0) -> float:
+    """Mean binary entropy (bits) of the ROI cube (``ROI_SIZE``) around centre (1, 3) seen by one camera of env
+    `env_index` in obs."""
     bounds = torch.tensor(env.SCENE_BOUNDS) + torch.tensor(env.grid.centre).repeat(2)
     lo, hi = bounds[:3] + ROI_SIZE / 2, bounds[3:] - ROI_SIZE / 2
     centre = torch.maximum(torch.minimum(centre.cpu(), hi), lo)
     cam, par = obs["sensor_data"][camera], obs["sensor_param"][camera]
-    return float(view_roi_entropy(cam["depth"].cpu(), par["intrinsic_cv"].cpu(), par["extrinsic_cv"].cpu(),
+    one = slice(env_index, env_index + 1)
+    return float(view_roi_entropy(cam["depth"][one].cpu(), par["intrinsic_cv"][one].cpu(), par["extrinsic_cv"][one].cpu(),
                                   bounds, centre.float(), MEASURE_OCCUPANCY, ROI_SIZE)[0])
 
 
-def tool_errors(env: ActiveCameraEnv, pose: torch.Tensor) -> tuple[float, float]:
-    """Distance (m) and angle (rad) from the tool to a gripper target (1, 8); the angle to the nearer of the
-    target and its symmetric twin (turned by pi about the tool axis), as the executor's reached test."""
+def tool_errors(env: ActiveCameraEnv, pose: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
+    """Distance (m) and angle (rad) (N,) from each env's tool to its gripper target (N, 8); the angle to the
+    nearer of the target and its symmetric twin (turned by pi about the tool axis), as the executor's reached test."""
     tcp, target = env.agent.tcp.pose, Pose.create_from_pq(pose[:, :3], pose[:, 3:7])
     angle = torch.minimum(rotation_error(tcp.q, target.q), rotation_error(tcp.q, flip_about_tool_axis(target).q))
-    return float((tcp.p - target.p).norm(dim=-1)[0]), float(angle[0])
+    return (tcp.p - target.p).norm(dim=-1), angle
 
 
 def measures_visibility(env: ActiveCameraEnv, obs: dict) -> bool:
@@ -113,87 +115,170 @@ def measures_visibility(env: ActiveCameraEnv, obs: dict) -> bool:
     return not env.gpu_sim_enabled and all("segmentation" in obs["sensor_data"][c] for c in env.camera_names)
 
 
+STEP_FIELDS = ("statuses", "interacted", "entropy_before", "entropy_after", "entropy_initial", "viewpoints", "targets",
+               "position_errors", "rotation_errors", "rewards", "waypoints", "target_objects", "visibility")
+"""The per-step lists of an `EpisodeRecord`."""
+
+
+class EpisodeInProgress:
+    """What one env's running episode has recorded so far: its seed, reset view, demo progress and step lists."""
+
+    def __init__(self, base: ActiveCameraEnv, env_index: int, episode: int, seed: int,
+                 video: "EpisodeVideo | None" = None):
+        self.env_index, self.episode, self.seed, self.video = env_index, episode, seed, video
+        self.initial_view = base.viewpoint[env_index:env_index + 1].clone()
+        self.progress = DemoProgress(base, env_index)
+        self.steps: dict[str, list] = {k: [] for k in STEP_FIELDS}
+        self.end: str | None = None
+        """How the episode ended (`metrics.ENDS`); None while it runs."""
+        if video is not None:
+            video.start(base, seed)
+
+    def record(self, observe_enabled: bool) -> EpisodeRecord:
+        """The finished episode's record."""
+        if self.video is not None:
+            self.video.finish(self.end)
+        return EpisodeRecord(success=self.end == "success", length=len(self.steps["statuses"]), end=self.end,
+                             env_seed=self.seed,
+                             initial_viewpoint=tuple(self.initial_view[0].tolist()) if observe_enabled else (),
+                             **self.steps)
+
+
+def run_episodes(env, policy: Policy, seeds: list[int], videos: list | None = None) -> list[EpisodeRecord]:
+    """Evaluation episodes of `seeds` on an env of N parallel envs, N at a time; returns their records in order.
+
+    Every env steps together (one observe step, then one act step); an env whose episode ends takes the next
+    seed with ManiSkill's partial reset (the others go on), and once the seeds run out it idles until the
+    last episode ends. At N = 1 this is the episode-by-episode loop. `videos` (one `EpisodeVideo` or None per
+    seed) needs N = 1. A policy sees a batch of N observations and answers for all N; `reset` is called after
+    every reset, also a partial one, so a policy that keeps per-episode state must keep it per env.
+    """
+    base: ActiveCameraEnv = env.unwrapped
+    n = base.num_envs
+    if videos is not None and n != 1:
+        raise ValueError(f"episode videos need num_envs = 1, the env has {n}")
+    queue = list(enumerate(seeds))
+    running: list[EpisodeInProgress | None] = [None] * n
+    env_seeds = [seeds[k % len(seeds)] for k in range(n)]
+    records: dict[int, EpisodeRecord] = {}
+
+    def start(idx: list[int]):
+        """Reset envs `idx` with the next seeds (all of them at once at N = 1 or on the first call)."""
+        taken = {i: queue.pop(0) for i in idx[:len(queue)]}
+        for i, (_, seed) in taken.items():
+            env_seeds[i] = seed
+        if n == 1:
+            obs, _ = env.reset(seed=env_seeds[0])
+        elif len(idx) == n:
+            obs, _ = env.reset(seed=list(env_seeds))
+        else:
+            obs, _ = env.reset(seed=list(env_seeds), options={"env_idx": torch.tensor(list(taken), device=base.device)})
+        policy.reset()
+        for i, (e, seed) in taken.items():
+            running[i] = EpisodeInProgress(base, i, e, seed, videos[e] if videos is not None else None)
+        return obs
+
+    obs = start(list(range(n)))
+    while any(r is not None for r in running):
+        obs = _step_all(env, policy, obs, running)
+        ended = [i for i, r in enumerate(running) if r is not None and r.end is not None]
+        for i in ended:
+            records[running[i].episode] = running[i].record(base.observe_enabled)
+            running[i] = None
+        if ended and queue:
+            obs = start(ended)
+    return [records[e] for e in range(len(seeds))]
+
+
+def _step_all(env, policy: Policy, obs: dict, running: list[EpisodeInProgress | None]) -> dict:
+    """One observe step (active camera) and one act step of every env; records the running episodes' steps."""
+    base: ActiveCameraEnv = env.unwrapped
+    n, live = base.num_envs, [r for r in running if r is not None]
+    t = {r.env_index: len(r.steps["statuses"]) for r in live}
+    obs_before = obs
+    if base.observe_enabled:
+        view = base.grid.clip(torch.as_tensor(policy.observe(obs), dtype=torch.float32).reshape(n, 2))
+        obs, *_ = env.step({"view": view})
+        for r in live:
+            r.steps["viewpoints"].append(tuple(view[r.env_index].tolist()))
+            if r.video is not None:
+                r.video.frame(t[r.env_index], "observe", r.progress.waypoint)
+    pose = clip_pose(base, torch.as_tensor(policy.act(obs)).reshape(n, 8))
+    if base.observe_enabled:
+        current = base.viewpoint.clone()
+        for r in live:
+            centre = pose[r.env_index:r.env_index + 1, :3]
+            r.steps["entropy_before"].append(roi_entropy_of(base, obs_before, centre, env_index=r.env_index))
+            r.steps["entropy_after"].append(roi_entropy_of(base, obs, centre, env_index=r.env_index))
+        initial = current.clone()
+        for r in live:
+            initial[r.env_index] = r.initial_view[0]
+        base.set_viewpoint(initial)
+        obs_initial = base.get_obs()
+        for r in live:
+            centre = pose[r.env_index:r.env_index + 1, :3]
+            r.steps["entropy_initial"].append(roi_entropy_of(base, obs_initial, centre, env_index=r.env_index))
+        base.set_viewpoint(current)
+    for r in live:
+        r.steps["waypoints"].append(r.progress.waypoint)
+        r.steps["target_objects"].append(r.progress.target.name)
+    if measures_visibility(base, obs):  # CPU simulation: num_envs = 1
+        for r in live:
+            r.steps["visibility"].append(visible_share(base, obs, r.progress.target))
+    for r in live:
+        if r.video is not None:
+            r.video.moving(t[r.env_index], r.progress.waypoint)
+    obs, reward, terminated, truncated, info = env.step({"pose": pose})
+    position_error, rotation_error_ = tool_errors(base, pose)
+    for r in live:
+        i = r.env_index
+        status = STATUS_NAMES[Status(int(info["execution_status"][i]))]
+        r.progress.update(base.agent.tcp.pose.p[i])
+        r.steps["statuses"].append(status)
+        r.steps["interacted"].append(bool(info["interacted"][i]))
+        r.steps["targets"].append(tuple(pose[i].tolist()))
+        r.steps["position_errors"].append(float(position_error[i]))
+        r.steps["rotation_errors"].append(float(rotation_error_[i]))
+        r.steps["rewards"].append(float(reward[i]))
+        if r.video is not None:
+            r.video.frame(t[i], "act", status)
+        if bool(info["success"][i]):
+            r.end = "success"
+        elif bool(info["fail"][i]):
+            r.end = "execution_failure"
+        elif bool(truncated[i]) or len(r.steps["statuses"]) >= base.MAX_STEPS:
+            r.end = "timeout"
+    return obs
+
+
 def run_episode(env, policy: Policy, seed: int, video: "EpisodeVideo | None" = None) -> EpisodeRecord:
     """One evaluation episode of a policy on a (num_envs = 1) environment; `video` records it when given."""
-    base: ActiveCameraEnv = env.unwrapped
-    obs, _ = env.reset(seed=seed)
-    policy.reset()
-    initial_view = base.viewpoint.clone()
-    progress = DemoProgress(base)
-    steps: dict[str, list] = {k: [] for k in ("statuses", "interacted", "entropy_before", "entropy_after",
-                                              "entropy_initial", "viewpoints", "targets", "position_errors",
-                                              "rotation_errors", "rewards", "waypoints", "target_objects",
-                                              "visibility")}
-    if video is not None:
-        video.start(base, seed)
-    end = "timeout"
-    for t in range(base.MAX_STEPS):
-        obs_before = obs
-        if base.observe_enabled:
-            view = base.grid.clip(torch.as_tensor(policy.observe(obs), dtype=torch.float32).reshape(1, 2))
-            obs, *_ = env.step({"view": view})
-            steps["viewpoints"].append(tuple(view[0].tolist()))
-            if video is not None:
-                video.frame(t, "observe", progress.waypoint)
-        pose = clip_pose(base, torch.as_tensor(policy.act(obs)).reshape(1, 8))
-        if base.observe_enabled:
-            centre = pose[:, :3]
-            steps["entropy_before"].append(roi_entropy_of(base, obs_before, centre))
-            steps["entropy_after"].append(roi_entropy_of(base, obs, centre))
-            current = base.viewpoint.clone()
-            base.set_viewpoint(initial_view)
-            steps["entropy_initial"].append(roi_entropy_of(base, base.get_obs(), centre))
-            base.set_viewpoint(current)
-        steps["waypoints"].append(progress.waypoint)
-        steps["target_objects"].append(progress.target.name)
-        if measures_visibility(base, obs):
-            steps["visibility"].append(visible_share(base, obs, progress.target))
-        if video is not None:
-            video.moving(t, progress.waypoint)
-        obs, reward, terminated, truncated, info = env.step({"pose": pose})
-        status = STATUS_NAMES[Status(int(info["execution_status"][0]))]
-        position_error, rotation_error_ = tool_errors(base, pose)
-        progress.update(base.agent.tcp.pose.p[0])
-        steps["statuses"].append(status)
-        steps["interacted"].append(bool(info["interacted"][0]))
-        steps["targets"].append(tuple(pose[0].tolist()))
-        steps["position_errors"].append(position_error)
-        steps["rotation_errors"].append(rotation_error_)
-        steps["rewards"].append(float(reward[0]))
-        if video is not None:
-            video.frame(t, "act", status)
-        if bool(info["success"][0]):
-            end = "success"
-            break
-        if bool(info["fail"][0]):
-            end = "execution_failure"
-            break
-        if bool(truncated[0]):
-            break
-    if video is not None:
-        video.finish(end)
-    return EpisodeRecord(success=end == "success", length=len(steps["statuses"]), end=end, env_seed=seed,
-                         initial_viewpoint=tuple(initial_view[0].tolist()) if base.observe_enabled else (), **steps)
+    return run_episodes(env, policy, [seed], [video] if video is not None else None)[0]
 
 
 def evaluate(policy: Policy, task: str, seed_index: int, episodes: int, env=None,
-             video_dir: str | Path | None = None) -> list[EpisodeRecord]:
-    """Evaluate a policy on a task's fixed evaluation seeds; builds the env from policy.camera_set if not given.
+             video_dir: str | Path | None = None, num_envs: int = 1) -> list[EpisodeRecord]:
+    """Evaluate a policy on a task's fixed evaluation seeds, `num_envs` at a time (`run_episodes`; more than one
+    needs the GPU simulation); builds the env from policy.camera_set if not given.
 
-    With `video_dir`, episode e is also written to ``<video_dir>/episode<e>_seed<env seed>.mp4`` (`video.EpisodeVideo`).
+    With `video_dir` (num_envs = 1), episode e is also written to ``<video_dir>/episode<e>_seed<env seed>.mp4``
+    (`video.EpisodeVideo`).
     """
+    if num_envs < 1:
+        raise ValueError(f"num_envs must be >= 1, got {num_envs}")
     own = env is None
     if own:
-        env = tasks.make(task, camera_set=policy.camera_set, render_backend="cpu")
+        backend = {} if torch.cuda.is_available() else {"render_backend": "cpu"}
+        if num_envs > 1:
+            backend["sim_backend"] = "physx_cuda"
+        env = tasks.make(task, camera_set=policy.camera_set, num_envs=num_envs, **backend)
     try:
-        records = []
-        for e, seed in enumerate(eval_seeds(seed_index, episodes)):
-            video = None
-            if video_dir is not None:
-                from ota_skill.video import EpisodeVideo
-                video = EpisodeVideo(Path(video_dir) / f"episode{e:03d}_seed{seed}.mp4", task)
-            records.append(run_episode(env, policy, seed, video))
-        return records
+        seeds = eval_seeds(seed_index, episodes)
+        videos = None
+        if video_dir is not None:
+            from ota_skill.video import EpisodeVideo
+            videos = [EpisodeVideo(Path(video_dir) / f"episode{e:03d}_seed{seed}.mp4", task) for e, seed in enumerate(seeds)]
+        return run_episodes(env, policy, seeds, videos)
     finally:
         if own:
             env.close()

@@ -5,8 +5,9 @@ there), in this order (the measurements are in `ota_skill.gpu_parts`): a probe (
 whether SAPIEN renders on the GPU: ``sapien.render.get_device_summary()``), ``pytest -m gpu``, env
 throughput at num_envs `GPU_COUNTS` (observe and act steps per second of an OTA task against ManiSkill's
 PickCube-v1 with a 128x128 RGB-D camera at the same counts), one `paper`-profile training run of `ours`
-for `GPU_UPDATES` updates with its time per update, and the NBP-layer update alone at that scale
-(``benchmarks/bench_agents.py``). Without a Vulkan device that renders on the GPU (no NVIDIA Vulkan
+for `GPU_UPDATES` updates with its time per update, the NBP-layer update alone at that scale
+(``benchmarks/bench_agents.py``), and the evaluation protocol of an untrained stack at num_envs 1, 16 and 64
+(`EVALUATION_RUNS`: 100 episodes with partial resets at 16 and 64, time per episode beside one at a time). Without a Vulkan device that renders on the GPU (no NVIDIA Vulkan
 driver) physics and network updates still run: throughput is measured on state observations and the
 training run, which needs rendered demos and episodes, is skipped; the report's ``skipped`` list says
 what was left out and why. ``--cpu`` runs the same steps on this machine at num_envs 1 with the `smoke`
@@ -39,8 +40,11 @@ GPU_COUNTS = (1, 16, 64, 256)
 """num_envs of the throughput rows on a GPU."""
 GPU_UPDATES, CPU_UPDATES = 20, 3
 """Training updates of the check's run on a GPU (`paper` profile) and with --cpu (`smoke`) [updates]."""
-LIMITS_S = {"probe": 90, "pytest_gpu": 150, "throughput": 90, "training": 240, "agents": 90}
+LIMITS_S = {"probe": 90, "pytest_gpu": 150, "throughput": 90, "training": 240, "agents": 90, "evaluation": 150}
 """Time limit of one child process per part kind [s]; each is also cut to what is left of --budget-s."""
+EVALUATION_RUNS = {True: ((1, 8), (16, 100), (64, 100)), False: ((1, 1),)}
+"""(num_envs, episodes) of the evaluation part: the 100-episode protocol at 16 and 64 envs on a GPU, beside a few
+episodes one at a time; one episode on the CPU."""
 RESERVE_S = 180
 """Budget kept for training and the agents bench while throughput rows run [s]."""
 BUDGET_S = {True: 520.0, False: 400.0}
@@ -219,6 +223,11 @@ def run_check(check: Check) -> dict:
         check.run("agents", "agents", gpu=check.gpu, repo=str(check.repo))
     else:
         check.skip("agents", f"no benchmarks/bench_agents.py under {check.repo} (not a checkout)")
+    for n, episodes in EVALUATION_RUNS[check.gpu]:
+        if render:
+            check.run(f"evaluation/{n}", "evaluation", gpu=check.gpu, num_envs=n, episodes=episodes)
+        else:
+            check.skip(f"evaluation/{n}", "the protocol renders RGB-D and there is no render device")
     check.write()
     return json.loads(check.out.read_text())
 

@@ -216,5 +216,28 @@ def part_agents(gpu: bool, repo: str) -> dict:
             "updates_per_s": 1 / t["update"]}
 
 
-PARTS = {"probe": part_probe, "throughput": part_throughput, "training": part_training, "agents": part_agents}
+def part_evaluation(gpu: bool, num_envs: int, episodes: int) -> dict:
+    """The evaluation protocol (`evaluate.evaluate`) of an untrained `METHOD` stack on `TASK`: `episodes` episodes,
+    `num_envs` at a time (more than one: the GPU simulation with partial resets); wall time per episode."""
+    from collections import Counter
+
+    import torch
+
+    from ota_skill.agents.stack import Stack, TrainedPolicy
+    from ota_skill.evaluate import evaluate
+    from ota_skill.train import resolve
+
+    torch.manual_seed(0)
+    stack = Stack(resolve(METHOD, check_profile(gpu, 1)))
+    stack.build(training=False, device="cuda" if gpu else "cpu")
+    start = time.perf_counter()
+    records = evaluate(TrainedPolicy(stack), TASK, 0, episodes, num_envs=num_envs)
+    seconds = time.perf_counter() - start
+    return {"num_envs": num_envs, "episodes": len(records), "seconds": seconds, "seconds_per_episode": seconds / episodes,
+            "act_steps": sum(r.length for r in records), "ends": dict(Counter(r.end for r in records)),
+            "seeds_in_order": [r.env_seed for r in records] == sorted(r.env_seed for r in records)}
+
+
+PARTS = {"probe": part_probe, "throughput": part_throughput, "training": part_training, "agents": part_agents,
+         "evaluation": part_evaluation}
 """Part kind -> the function a child process runs (keyword arguments from the parent)."""

@@ -18,6 +18,7 @@ Beyond the paper, `LOOKING` says what looking cost: camera travel on the viewpoi
 per episode and per success, and how much of its target the view an act step was chosen from showed.
 """
 from dataclasses import asdict, dataclass
+import functools
 import math
 
 MAX_STEPS = 10
@@ -183,36 +184,6 @@ def _mean(values: list[float]) -> float:
     return sum(values) / len(values)
 
 
-def success_rate(records: list[EpisodeRecord]) -> float:
-    """SR: fraction of episodes that succeed."""
-    return _mean(episode_values("sr", records))
-
-
-def episode_length(records: list[EpisodeRecord]) -> float:
-    """EL: mean act steps per episode, a failed episode counting `MAX_STEPS` (paper Table II)."""
-    return _mean(episode_values("el", records))
-
-
-def execution_failure_rate(records: list[EpisodeRecord]) -> float:
-    """EF: fraction of episodes ended by an invalid action (an execution failure)."""
-    return _mean(episode_values("ef", records))
-
-
-def timeout_rate(records: list[EpisodeRecord]) -> float:
-    """TO: fraction of episodes that used all `MAX_STEPS` steps without success."""
-    return _mean(episode_values("to", records))
-
-
-def first_interaction(records: list[EpisodeRecord]) -> float:
-    """FI: mean 1-based index of the first interacting step; `MAX_STEPS` when none interacted."""
-    return _mean(episode_values("fi", records))
-
-
-def non_interactive_steps(records: list[EpisodeRecord]) -> float:
-    """NI: mean non-interactive steps per episode, a failed episode's untaken steps counting as such."""
-    return _mean(episode_values("ni", records))
-
-
 def _episode_gains(records: list[EpisodeRecord], reference: str) -> list[float] | None:
     """Per episode, sum_t (reference - entropy_after); None when no record measured `reference`."""
     if not records:
@@ -321,13 +292,15 @@ def episode_values(metric: str, records: list[EpisodeRecord]) -> list[float] | N
         paths = [(r.initial_viewpoint,) * bool(r.initial_viewpoint) + r.viewpoints for r in records]
         return [math.degrees(sum(great_circle(a, b) for a, b in zip(p, p[1:]))) for p in paths]
     terms = {
-        "sr": lambda r: float(r.success),
-        "el": lambda r: float(r.length if r.success else MAX_STEPS),
-        "ef": lambda r: float(r.end == "execution_failure"),
-        "to": lambda r: float(r.end == "timeout"),
+        "sr": lambda r: float(r.success),  # SR: the episode succeeds
+        "el": lambda r: float(r.length if r.success else MAX_STEPS),  # EL: act steps, a failure counting MAX_STEPS
+        "ef": lambda r: float(r.end == "execution_failure"),  # EF: ended by an invalid action
+        "to": lambda r: float(r.end == "timeout"),  # TO: used all MAX_STEPS steps without success
+        # FI: 1-based index of the first interacting step, MAX_STEPS when none interacted
         "fi": lambda r: float(r.interacted.index(True) + 1 if any(r.interacted) else MAX_STEPS),
+        # NI: non-interactive steps, a failed episode's untaken steps counting as such
         "ni": lambda r: float(r.interacted.count(False) + (0 if r.success else MAX_STEPS - r.length)),
-        "views": lambda r: float(r.length),
+        "views": lambda r: float(r.length),  # one view per act step taken
     }
     if metric not in terms:
         raise ValueError(f"{metric!r} is not a per-episode mean; use one of {EPISODE_METRICS}")
@@ -339,14 +312,21 @@ EPISODE_METRICS: tuple[str, ...] = ("sr", "el", "ef", "to", "fi", "ni", "assig",
 """Metrics that are a mean over episodes of a per-episode term (`episode_values`)."""
 
 
+def _mean_of(metric: str, records: list[EpisodeRecord]) -> float:
+    """The mean over episodes of `metric`'s per-episode term (`episode_values`): SR, EL, EF, TO, FI, NI (paper
+    Tables I-II)."""
+    return _mean(episode_values(metric, records))
+
+
 def _mean_or_nan(values: list[float] | None) -> float:
     """Mean over episodes, NaN when the quantity was not measured (None)."""
     return math.nan if values is None else _mean(values)
 
 
-_METRIC_FUNCTIONS = dict(zip(METRICS + LOOKING, (
-    success_rate, episode_length, execution_failure_rate, timeout_rate, first_interaction, non_interactive_steps,
-    assig, assig_max, aiig, aiig_max, camera_travel, views, views_per_success, target_visibility)))
+_METRIC_FUNCTIONS = {**{m: functools.partial(_mean_of, m) for m in ("sr", "el", "ef", "to", "fi", "ni")},
+                     "assig": assig, "assig_max": assig_max, "aiig": aiig, "aiig_max": aiig_max,
+                     "travel": camera_travel, "views": views, "views_per_success": views_per_success,
+                     "visibility": target_visibility}
 
 
 def summarise(records: list[EpisodeRecord]) -> dict[str, float]:

@@ -48,19 +48,20 @@ Box = tuple[np.ndarray, np.ndarray]
 """A collision shape's oriented bounding box: (world -> box 4x4 transform, half extents (3,)) in metres."""
 
 
-def task_objects(base: ActiveCameraEnv) -> dict[Target, list[Box]]:
-    """Every task object (not the robot, table, ground or camera mount) -> its collision shapes' world boxes."""
+def task_objects(base: ActiveCameraEnv, env_index: int = 0) -> dict[Target, list[Box]]:
+    """Every task object (not the robot, table, ground or camera mount) -> its collision shapes' boxes in env
+    `env_index`'s scene."""
     out = {}
     for seg_id, obj in base.segmentation_id_map.items():
         if isinstance(obj, Link):
             if obj.articulation is base.agent.robot:
                 continue
-            component = obj._objs[0]
+            component = obj._objs[env_index]
         else:
             if obj.name in SCENE_BODIES:
                 continue
-            component = obj._objs[0].find_component_by_type(sapien.physx.PhysxRigidBaseComponent)
-        world = obj.pose.sp.to_transformation_matrix()
+            component = obj._objs[env_index].find_component_by_type(sapien.physx.PhysxRigidBaseComponent)
+        world = obj.pose[env_index].sp.to_transformation_matrix()
         boxes = []
         for mesh in get_component_meshes(component) if component is not None else ():
             obb = mesh.bounding_box_oriented
@@ -106,14 +107,15 @@ def demo_targets(positions: np.ndarray, opened: list[bool], objects: dict[Target
 
 
 class DemoProgress:
-    """Which demo waypoint (and task object) an episode goes for next; built after reset (num_envs = 1)."""
+    """Which demo waypoint (and task object) the episode of env `env_index` goes for next; built after its reset."""
 
-    def __init__(self, base: ActiveCameraEnv):
+    def __init__(self, base: ActiveCameraEnv, env_index: int = 0):
         keyframes = base.demo_keyframes()
-        objects = task_objects(base)
+        objects = task_objects(base, env_index)
         self.names = [kf.name for kf in keyframes]
-        self.positions = np.stack([kf.pose[0, :3].cpu().numpy() for kf in keyframes])
-        self.targets = demo_targets(self.positions, [bool(kf.gripper_open[0] > 0.5) for kf in keyframes], objects)
+        self.positions = np.stack([kf.pose[env_index, :3].cpu().numpy() for kf in keyframes])
+        self.targets = demo_targets(self.positions, [bool(kf.gripper_open[env_index] > 0.5) for kf in keyframes],
+                                    objects)
         self.index = 0
 
     @property

@@ -1,12 +1,17 @@
 """The evaluation protocol on policies with known outcomes: scripted success, timeout, execution failure,
 blocked motions that do not end the episode."""
 
+import importlib.util
 import math
+from pathlib import Path
 
 import pytest
 import torch
+from safetensors.torch import load_file
 
-from ota_skill.evaluate import EVAL_SEED_BASE, eval_seeds, evaluate, run_episode
+from ota_skill import tasks
+from ota_skill.episodes import read_records
+from ota_skill.evaluate import EVAL_SEED_BASE, eval_seeds, evaluate, run_episode, run_episodes
 from ota_skill.metrics import summarise
 
 
@@ -123,3 +128,38 @@ def test_every_executor_status_has_a_metrics_name():
     from ota_skill.evaluate import STATUS_NAMES
     from ota_skill.metrics import EXECUTOR_STATUSES
     assert tuple(STATUS_NAMES.values()) == EXECUTOR_STATUSES
+
+
+EXAMPLE = Path(__file__).parents[1] / "leaderboard" / "submissions" / "scripted_waypoints"
+EXAMPLE_EPISODES = Path(__file__).parents[1] / "leaderboard" / "episodes" / "quick" / "0e471bca0364.jsonl"
+COMMITTED_THREADS = 2
+"""Torch threads of the evaluation that wrote `EXAMPLE_EPISODES` (its results row's device: 2 torch threads)."""
+
+
+def test_one_env_at_a_time_gives_the_committed_records():
+    """`run_episodes` at num_envs = 1 reproduces the example submission's committed press_switch episodes.
+
+    On a new env, the first two: the simulator carries some state across resets (the shared env of the other
+    tests gives other digits), and from the third episode on the committed scenes differ in the 8th digit, as the
+    env that wrote them had run the submission's validation episodes first."""
+    env = tasks.make("press_switch", render_backend="cpu")
+    spec = importlib.util.spec_from_file_location("example_policy", EXAMPLE / "policy.py")
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    policy = module.ScriptedWaypoints(load_file(str(EXAMPLE / "weights.safetensors")), "press_switch")
+    policy.bind(env)
+    context, committed = read_records(EXAMPLE_EPISODES)
+    assert (context["method"], context["task"], context["seed"]) == ("scripted_waypoints", "press_switch", 0)
+    threads = torch.get_num_threads()
+    torch.set_num_threads(COMMITTED_THREADS)  # the ROI entropies' float32 sums depend on the thread count
+    try:
+        records = run_episodes(env, policy, eval_seeds(0, 2))
+    finally:
+        torch.set_num_threads(threads)
+        env.close()
+    assert records == committed[:2]
+
+
+def test_evaluate_refuses_a_bad_env_count(env):
+    with pytest.raises(ValueError, match="num_envs"):
+        evaluate(Hold(env), "press_switch", 0, 1, num_envs=0)

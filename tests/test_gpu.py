@@ -58,3 +58,27 @@ def test_partial_reset_touches_only_the_reset_envs(gpu_env):
     assert torch.allclose(after[[0, 2]], before[[0, 2]])
     assert torch.allclose(after[[1, 3]].cpu(), base.grid.initial(2), atol=1e-5)
     assert base.elapsed_steps[[0, 2]].tolist() == [1, 1] and base.elapsed_steps[[1, 3]].tolist() == [0, 0]
+
+
+class StayPut:
+    """A per-env stateless policy: look from the reset view, keep each tool where it is (every episode times out)."""
+
+    camera_set = "active"
+
+    def reset(self):
+        pass
+
+    def observe(self, obs):
+        return obs["extra"]["camera"]
+
+    def act(self, obs):
+        return torch.cat([obs["extra"]["tcp_pose"], obs["extra"]["gripper_open"][:, None]], -1)
+
+
+@pytest.mark.gpu
+def test_evaluation_over_parallel_envs_resets_ended_episodes_in_place():
+    from ota_skill.evaluate import eval_seeds, evaluate
+    records = evaluate(StayPut(), "press_switch", 0, N + 2, num_envs=N)  # two envs take a second episode
+    assert [r.env_seed for r in records] == eval_seeds(0, N + 2)
+    assert all(r.end == "timeout" and r.length == 10 and len(r.entropy_initial) == 10 for r in records)
+    assert all(not any(r.interacted) for r in records)

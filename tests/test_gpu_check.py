@@ -33,7 +33,7 @@ def test_cpu_mode_runs_every_part_and_writes_one_report(cpu_report):
     parts = report["parts"]
     assert {k: v["status"] for k, v in parts.items()} == dict.fromkeys(
         ["probe", "pytest_gpu", f"throughput/{gpu_parts.TASK}/1", f"throughput/{gpu_parts.YARDSTICK}/1", "training",
-         "agents"], "ok")
+         "agents", "evaluation/1"], "ok")
     assert parts["probe"]["result"]["cpu_render"] and parts["probe"]["result"]["render_devices"]
     tests = parts["pytest_gpu"]["result"]
     assert tests["tests"] >= 1 and tests["failures"] == tests["errors"] == 0
@@ -51,6 +51,9 @@ def test_cpu_mode_measures_throughput_against_pickcube_and_time_per_update(cpu_r
     assert 0 < training["seconds_per_update"] < training["total_s"]
     agents = report["parts"]["agents"]["result"]
     assert (agents["width"], agents["batch_size"]) == (8, 4) and agents["updates_per_s"] > 0
+    evaluation = report["parts"]["evaluation/1"]["result"]
+    assert (evaluation["num_envs"], evaluation["episodes"]) == (1, 1) and evaluation["seconds_per_episode"] > 0
+    assert 1 <= evaluation["act_steps"] <= 10 and sum(evaluation["ends"].values()) == 1
 
 
 def test_the_gpu_training_run_is_the_paper_scale_for_a_few_updates():
