@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # CI: the package as a user gets it. Builds the wheel, installs it (not editable) into a fresh venv
 # that reuses the installed dependencies, and from outside the checkout trains the smoke profile.
-#   fails if the wheel lacks anything read at run time (method JSONs) or imports code from the checkout
+#   fails if the wheel lacks anything read at run time (method JSONs, the paper's numbers) or imports code
+#   from the checkout
 # Usage: bash scripts/check_wheel.sh       (after scripts/setup.sh; about a minute on 2 cores)
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -32,6 +33,8 @@ from ota_skill.agents.methods import BASELINES_DIR
 venv = Path(sys.argv[1]).resolve()
 assert venv in Path(ota_skill.__file__).resolve().parents, f"ota_skill imported from {ota_skill.__file__}, not the wheel"
 assert (BASELINES_DIR / "ours.json").is_file(), f"the wheel holds no method configs under {BASELINES_DIR}"
+from ota_skill.leaderboard import PAPER  # reads paper_results.csv from the package
+assert PAPER["sr"]["ours"]["avg"] == (0.76, 0.15), "the wheel's paper_results.csv is not the paper's"
 print(f"check_wheel: ota_skill {ota_skill.__version__} from {Path(ota_skill.__file__).parent}")
 EOF
 start=$(date +%s)

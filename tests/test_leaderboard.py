@@ -11,7 +11,7 @@ import pytest
 from ota_skill import episodes
 from ota_skill import leaderboard as lb
 from ota_skill.metrics import LOOKING, METRICS, EpisodeRecord, summarise
-from ota_skill.names import TASKS
+from ota_skill.names import KNOWN_METHODS, TASKS
 
 
 CODE_VERSION = "0123456789ab.ba9876543210"
@@ -281,6 +281,19 @@ def test_paper_tables_agree_with_each_other():
     for table in ("ablation", "demos"):
         for r in lb.PAPER[table].values():
             assert abs(r["sr"] + r["ef"] + r["to"] - 1) <= 0.011
+
+
+def test_paper_data_file_names_a_table_for_every_number_and_each_lies_in_its_range():
+    df = lb.read_paper_results()
+    assert len(df) > 0 and set(df.table) == set(lb.TABLES)  # an empty cell would read as NaN
+    assert set(df.method) <= set(KNOWN_METHODS) and set(df.task) <= set(TASKS) | {"avg"}
+    assert set(df.statistic) <= {"mean", "std", "max"}
+    columns = {c.name: c for c in lb.RESULTS_SCHEMA}
+    for r in df.itertuples():
+        col = columns[r.metric]
+        low, high = (0.0, 1.0) if col.low is None else (col.low, col.high)  # ASSIG, AIIG: fractions
+        bounds = (0.0, high - low) if r.statistic == "std" else (low, high)
+        assert isinstance(r.value, float) and bounds[0] <= r.value <= bounds[1], r
 
 
 # ---- render ---------------------------------------------------------------------------------------

@@ -5,8 +5,9 @@ from dataclasses import fields
 
 import pandas as pd
 
-from ota_skill import leaderboard, profiles
+from ota_skill import profiles
 from ota_skill.agents.methods import MethodConfig, load_method
+from ota_skill.leaderboard import tables
 from ota_skill.train import resolve
 
 
@@ -32,4 +33,4 @@ def test_describe_lists_every_change_against_the_released_config():
 def test_budget_line_says_what_the_profile_changes():
     df = pd.DataFrame([dict(profile="quick", updates=200, demos=30, seed=0, episodes=10, device="cpu: 2 cores",
                             submission=False)])
-    assert profiles.describe("quick") in leaderboard._budget(df)
+    assert profiles.describe("quick") in tables._budget(df)

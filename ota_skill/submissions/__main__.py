@@ -6,6 +6,7 @@ import argparse
 import sys
 from pathlib import Path
 
+from ota_skill.cli import ERROR_EXIT, run_command
 from ota_skill.submissions.remote import Limits
 
 
@@ -47,17 +48,18 @@ def main(argv: list[str] | None = None) -> int:
             limits = _limits(args)
         except ValueError as err:
             print(f"validate: {err}", file=sys.stderr)
-            return 2
+            return ERROR_EXIT
         report = validate(args.folder, args.tasks.split(",") if args.tasks else None, limits)
         print(report.text())
         return 0 if report.ok else 1
     from ota_skill.submissions.errors import SubmissionError
+    return run_command("export", SubmissionError, lambda: _export(args))
+
+
+def _export(args) -> int:
+    """Package the run as the arguments ask; 0 once written."""
     from ota_skill.submissions.export import export
-    try:
-        folder = export(args.run_dir, args.folder, name=args.name, authors=args.author)
-    except SubmissionError as err:
-        print(f"export: {err}", file=sys.stderr)
-        return 2
+    folder = export(args.run_dir, args.folder, name=args.name, authors=args.author)
     print(f"wrote {folder}; check it with: python3 -m ota_skill.submissions validate {folder}")
     return 0
 

@@ -1,0 +1,55 @@
+"""Result and viewpoint rows as `bench` and the submission evaluation write them, stamped with the package
+version, the git commit of the loaded code and the date."""
+import datetime
+import functools
+import subprocess
+from pathlib import Path
+
+from ota_skill import __version__
+from ota_skill.leaderboard.schema import LeaderboardError
+from ota_skill.metrics import LOOKING, METRICS, EpisodeRecord
+
+PACKAGE_DIR = Path(__file__).resolve().parents[1]
+"""The `ota_skill` folder: in a checkout, the repository root is its parent."""
+
+
+@functools.cache
+def _git_commit() -> str:
+    """HEAD of the checkout this package runs from, `+dirty` when tracked files differ from it, or `unknown`.
+
+    Read once per process, when the first row is stamped, so a commit made while a long bench runs
+    does not relabel rows produced by the code that was loaded. An installed wheel is no checkout,
+    also when its environment lies inside some other git repository: `unknown` (`code_version` still
+    says which code ran).
+    """
+    try:
+        top, head, status = (subprocess.run(["git", *cmd], cwd=PACKAGE_DIR, capture_output=True, text=True, timeout=10)
+                             for cmd in (["rev-parse", "--show-toplevel"], ["rev-parse", "HEAD"],
+                                         ["status", "--porcelain", "--untracked-files=no"]))
+    except (OSError, subprocess.TimeoutExpired):
+        return "unknown"
+    if head.returncode != 0 or top.returncode != 0 or Path(top.stdout.strip()).resolve() != PACKAGE_DIR.parent:
+        return "unknown"
+    return head.stdout.strip() + ("+dirty" if status.stdout.strip() else "")
+
+
+def result_row(summary: dict[str, float], *, method: str, task: str, seed: int, profile: str, episodes: int,
+               updates: int, demos: int, device: str, run_id: str, code_version: str, submission: bool = False,
+               notes: str = "") -> dict:
+    """A `results.csv` row from one seed's `metrics.summarise`, stamped with versions, commit and date."""
+    if missing := [m for m in METRICS + LOOKING if m not in summary]:
+        raise LeaderboardError(f"result_row: the summary lacks {missing}; pass metrics.summarise(records)")
+    return {"method": method, "task": task, "seed": seed, "profile": profile, "submission": submission,
+            "episodes": episodes, **{m: summary[m] for m in METRICS + LOOKING}, "updates": updates, "demos": demos,
+            "device": device, "package_version": __version__, "git_commit": _git_commit(),
+            "date": datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds"),
+            "run_id": run_id, "code_version": code_version, "notes": notes}
+
+
+def viewpoint_rows(records: list[EpisodeRecord], *, method: str, task: str, seed: int, profile: str,
+                   submission: bool = False) -> list[dict]:
+    """`viewpoints.csv` rows for one seed's episodes (none for fixed cameras)."""
+    key = {"method": method, "task": task, "seed": seed, "profile": profile, "submission": submission}
+    return [{**key, "episode": e, "step": s, "theta": theta, "phi": phi, "success": r.success}
+            for e, r in enumerate(records) for s, (theta, phi) in enumerate(r.viewpoints)]
+
