@@ -20,6 +20,13 @@ moved viewpoint is pushed with ``_gpu_apply_all``/``_gpu_fetch_all`` as ManiSkil
 
 Reconfiguration (``_load_agent`` + ``_load_scene``) builds the table, the robot, the camera
 mount and the task's objects once; ``_initialize_episode`` re-poses them each episode.
+
+What a task writes (the task-authoring kit): ``_load_scene``, which builds its objects (builders of
+:mod:`ota_skill.sim.build`) and declares the privileged state it exposes with
+:meth:`~ActiveCameraEnv.observe_state`; ``_initialize_episode``, which draws a pose on the table with
+:meth:`~ActiveCameraEnv._sample_table_pose` and puts its bodies there at rest with
+:meth:`~ActiveCameraEnv._place` (frames and regions from :mod:`ota_skill.sim.poses`); ``evaluate``;
+and ``demo_keyframes``.
 """
 
 from __future__ import annotations
@@ -37,10 +44,14 @@ from mani_skill.envs.sapien_env import BaseEnv
 from mani_skill.sensors.camera import CameraConfig
 from mani_skill.utils import sapien_utils
 from mani_skill.utils.scene_builder.table import TableSceneBuilder
+from mani_skill.utils.structs import Actor, Articulation, ArticulationJoint
 from mani_skill.utils.structs.pose import Pose
+
+from ota_skill import metrics
 
 from . import cameras
 from .executor import Executor, ExecutorConfig, Status, is_invalid
+from .poses import yaw_quat
 from .robot import PandaOTA
 from .viewpoints import GRIDS, ViewpointGrid
 
@@ -69,8 +80,8 @@ class ActiveCameraEnv(BaseEnv):
     SUPPORTED_REWARD_MODES = ("sparse", "none")
     agent: PandaOTA
 
-    MAX_STEPS = 10
-    """Act steps per episode (paper: 10)."""
+    MAX_STEPS = metrics.MAX_STEPS
+    """Act steps per episode (paper: 10; its one home is `ota_skill.metrics.MAX_STEPS`)."""
     ROBOT_BASE = (-0.615, 0.0, 0.0)
     """Panda base position (m, world); the table top is z = 0."""
     SCENE_BOUNDS = (-0.5, -0.5, -0.15, 0.5, 0.5, 0.85)
@@ -137,6 +148,13 @@ class ActiveCameraEnv(BaseEnv):
         mount = self.scene.create_actor_builder()
         mount.initial_pose = sapien.Pose(p=[0, 0, 1])
         self.camera_mount = mount.build_kinematic(name="camera_mount")
+        self._state_parts: dict[str, Actor | Articulation | ArticulationJoint | list[Actor]] = {}
+
+    def observe_state(self, **parts: Actor | Articulation | ArticulationJoint | list[Actor]) -> None:
+        """Declare (in ``_load_scene``) the task's privileged state, observed in state obs modes only, as
+        obs key = part: an actor or articulation gives its pose (N, 7), a joint its qpos, a list of actors
+        their poses side by side. ``_get_obs_extra`` adds them in the order declared."""
+        self._state_parts.update(parts)
 
     # -- episode initialisation -------------------------------------------------------------
     def reset(self, seed=None, options=None):
@@ -174,6 +192,30 @@ class ActiveCameraEnv(BaseEnv):
         draw = self._batched_episode_rng[env_idx].uniform(0.0, 1.0, low.shape if low.shape else 1)
         x = low + (high - low) * np.asarray(draw).reshape(len(env_idx), *low.shape)
         return torch.as_tensor(x, dtype=torch.float32, device=self.device)
+
+    def _sample_table_pose(self, env_idx: torch.Tensor, spawn_xy, yaw_range,
+                           yaw_offset: float = 0.0) -> tuple[Pose, torch.Tensor]:
+        """A seeded pose on the table top (z = 0) for each env being reset: (x, y) uniform in spawn_xy
+        ``(low, high)``, then the yaw about z uniform in yaw_range (rad) plus yaw_offset. Returns the
+        pose (b,) and the yaw (b,)."""
+        xy = self._sample(env_idx, *spawn_xy)
+        yaw = self._sample(env_idx, *yaw_range)
+        if yaw_offset:
+            yaw = yaw_offset + yaw
+        p = torch.cat([xy, torch.zeros(len(env_idx), 1, device=self.device)], dim=-1)
+        return Pose.create_from_pq(p, yaw_quat(yaw)), yaw
+
+    def _place(self, body: Actor | Articulation, pose: Pose, qpos: torch.Tensor | None = None) -> None:
+        """Put a body of the envs being reset (b rows, as ``_initialize_episode``'s env_idx) at pose, at rest:
+        an articulation with its joints at qpos (b, dof) and zero joint velocities, a dynamic actor
+        with zero velocities (a kinematic one only moves)."""
+        body.set_pose(pose)
+        if qpos is not None:
+            body.set_qpos(qpos)
+            body.set_qvel(torch.zeros_like(qpos))
+        elif isinstance(body, Actor) and body.px_body_type == "dynamic":
+            body.set_linear_velocity(torch.zeros(len(pose), 3, device=self.device))
+            body.set_angular_velocity(torch.zeros(len(pose), 3, device=self.device))
 
     # -- the two phases ----------------------------------------------------------------------
     def _camera_pose(self, angles: torch.Tensor) -> Pose:
@@ -302,14 +344,27 @@ class ActiveCameraEnv(BaseEnv):
         return obs
 
     def _get_obs_extra(self, info: dict) -> dict:
-        """Proprioception every method sees: tool pose, gripper state, camera viewpoint, phase."""
-        return dict(
+        """Proprioception every method sees (tool pose, gripper state, camera viewpoint, phase), then in
+        state obs modes the task's state declared with :meth:`observe_state`."""
+        obs = dict(
             tcp_pose=self.agent.tcp.pose.raw_pose,
             gripper_open=self.gripper_open.float(),
             finger_qpos=self.agent.robot.get_qpos()[:, -2:],
             camera=self.viewpoint.clone(),
             phase=info["phase"].float(),
         )
+        if "state" in self.obs_mode:
+            obs.update((key, self._state_of(part)) for key, part in self._state_parts.items())
+        return obs
+
+    @staticmethod
+    def _state_of(part) -> torch.Tensor:
+        """The observed value of a part declared with :meth:`observe_state`."""
+        if isinstance(part, (list, tuple)):
+            return torch.cat([ActiveCameraEnv._state_of(p) for p in part], -1)
+        if isinstance(part, ArticulationJoint):
+            return part.qpos
+        return part.pose.raw_pose
 
     def _interaction_state(self) -> torch.Tensor:
         """Positions of the task's dynamic bodies and joint positions of its articulations, (N, D)."""

@@ -1,4 +1,5 @@
-"""The grill, the meats and the grasp shared by ``meat_off_grill`` and ``meat_on_grill``.
+"""The grill, the meats and the grasp shared by ``meat_off_grill`` and ``meat_on_grill``, and
+:class:`GrillTask`, the scene, randomisation and success both tasks have in common.
 
 **Grill frame.** Origin on the table under the grate's centre, z up; at yaw 0 its axes are the
 world's. The grill stands right of the robot (world -y): a grate slab at height ``GRATE_Z`` on
@@ -31,8 +32,9 @@ from mani_skill.envs.scene import ManiSkillScene
 from mani_skill.utils.structs import Actor
 from mani_skill.utils.structs.pose import Pose
 
+from ota_skill.sim import ActiveCameraEnv, Keyframe
 from ota_skill.sim.build import DARK, METAL, WHITE, box, build_body, cylinder, sphere
-from ota_skill.sim.poses import rotate, tool_quat
+from ota_skill.sim.poses import in_box, pose7, rotate, shifted, to_local, to_world, tool_quat
 
 GRILL_HALF = (0.16, 0.16)
 """Half sizes of the grill's footprint (m), x and y."""
@@ -127,24 +129,6 @@ def build_steak(scene: ManiSkillScene) -> Actor:
                       friction=MEAT_FRICTION, density=MEAT_DENSITY)
 
 
-def to_world(grill: Pose, local) -> torch.Tensor:
-    """Grill-frame points (N, 3) or one (3,) -> world (N, 3)."""
-    local = torch.as_tensor(local, dtype=torch.float32, device=grill.p.device)
-    return grill.p + rotate(grill.q, local)
-
-
-def to_local(grill: Pose, world: torch.Tensor) -> torch.Tensor:
-    """World points (N, 3) -> grill frame (N, 3)."""
-    inv = grill.q * torch.tensor([1.0, -1.0, -1.0, -1.0], device=world.device)
-    return rotate(inv, world - grill.p)
-
-
-def in_box(local: torch.Tensor, region) -> torch.Tensor:
-    """Whether grill-frame points (N, 3) lie inside a region (centre, half sizes), (N,) bool."""
-    c, h = (torch.as_tensor(v, dtype=local.dtype, device=local.device) for v in region)
-    return ((local - c).abs() <= h).all(dim=-1)
-
-
 def approach_local(pitch: float = APPROACH_PITCH) -> torch.Tensor:
     """The grasp approach direction in the grill frame (3,): its -y pitched down by pitch (rad)."""
     return torch.tensor([0.0, -math.cos(pitch), -math.sin(pitch)])
@@ -176,3 +160,54 @@ def view_ray(grill: Pose, ray: tuple[float, float]) -> torch.Tensor:
     c = math.cos(elevation)
     d = torch.tensor([c * math.cos(azimuth), c * math.sin(azimuth), math.sin(elevation)], device=grill.p.device)
     return rotate(grill.q, d)
+
+
+class GrillTask(ActiveCameraEnv):
+    """The grill tasks' common part: the grill, the chicken and the steak; the grill's pose on the table
+    and the meats' in its frame; success when the chicken's centre is in ``SUCCESS_REGION`` and released.
+
+    A task sets ``SPAWN_XY``, ``YAW_RANGE`` (the grill), ``START_Z`` (the surface both meats start on,
+    grill frame), ``CHICKEN_SPAWN``, ``STEAK_XY`` and ``SUCCESS_REGION`` (centre, half sizes; grill frame).
+    """
+
+    def _load_scene(self, options: dict):
+        self.grill = build_grill(self.scene)
+        self.chicken = build_chicken(self.scene)
+        self.steak = build_steak(self.scene)
+        self.observe_state(grill_pose=self.grill, chicken_pose=self.chicken, steak_pose=self.steak)
+
+    def _initialize_episode(self, env_idx: torch.Tensor, options: dict):
+        super()._initialize_episode(env_idx, options)
+        with torch.device(self.device):
+            b = len(env_idx)
+            pose, _ = self._sample_table_pose(env_idx, self.SPAWN_XY, self.YAW_RANGE)
+            self._place(self.grill, pose)
+            chicken = torch.cat([self._sample(env_idx, *self.CHICKEN_SPAWN),
+                                 torch.full((b, 1), self.START_Z + CHICKEN_HALF[2])], -1)
+            steak = torch.tensor([*self.STEAK_XY, self.START_Z + STEAK_HALF[2]]).expand(b, 3)
+            self._place(self.chicken, shifted(pose, chicken))
+            self._place(self.steak, shifted(pose, steak))
+
+    def evaluate(self) -> dict:
+        placed = in_box(to_local(self.grill.pose, self.chicken.pose.p), self.SUCCESS_REGION)
+        released = ~self.agent.is_grasping(self.chicken)
+        return dict(success=placed & released, is_placed=placed, is_released=released)
+
+    # -- demo helpers -------------------------------------------------------------------------
+    def _grasp_and_place(self, place_y: float, place_z: float) -> tuple[torch.Tensor, torch.Tensor]:
+        """Grill-frame tool points (N, 3) that grasp the chicken where it lies and that put it down with
+        its centre at grill-frame y = place_y and z = place_z (its x kept)."""
+        chicken = to_local(self.grill.pose, self.chicken.pose.p)
+        down = chicken.clone()
+        down[:, 1], down[:, 2] = place_y, place_z
+        return grasp_local(chicken), grasp_local(down)
+
+    def _keyframes(self, waypoints: list[tuple[str, torch.Tensor, torch.Tensor, bool, tuple[float, float]]]) -> list[Keyframe]:
+        """Keyframes of (name, grill-frame tool point (N, 3), tool orientation (N, 4), gripper open, view ray
+        ``VIEW_IN`` or ``VIEW_OVER``): the demo viewpoint is where the ray from the tool point meets the sphere."""
+        g = self.grill.pose
+        n = self.num_envs
+        opened, closed = torch.ones(n, device=self.device), torch.zeros(n, device=self.device)
+        return [Keyframe(name, pose7(to_world(g, p), q), opened if is_open else closed,
+                         self.view_towards(to_world(g, p), view_ray(g, ray)))
+                for name, p, q, is_open, ray in waypoints]

@@ -56,7 +56,7 @@ from mani_skill.utils.structs.pose import Pose
 
 from ota_skill.sim import ActiveCameraEnv, Keyframe
 from ota_skill.sim.build import DARK, METAL, RED, WHITE, box, build_body, sphere
-from ota_skill.sim.poses import pose7, rotate, tool_quat, yaw_quat
+from ota_skill.sim.poses import in_bounds, pose7, rotate, shifted, tool_quat
 
 
 @register_env("OTA-BasketballInHoop-v1", max_episode_steps=ActiveCameraEnv.MAX_STEPS)
@@ -151,6 +151,7 @@ class BasketballInHoopEnv(ActiveCameraEnv):
                 box((fx, fy, fz), p=(0, 0, -self.ball_height() + fz), color=DARK)]
         self.ball = build_body(self.scene, "ball", ball, density=self.BALL_DENSITY,
                                initial_pose=sapien.Pose(p=[-self.BALL_OUT, 0, self.ball_height()]))
+        self.observe_state(ball_pose=self.ball, stand_pose=self.stand)
 
     def ring_offset(self) -> float:
         """Distance of the ring centre in front of the board's centre plane (m)."""
@@ -163,33 +164,17 @@ class BasketballInHoopEnv(ActiveCameraEnv):
     # -- episode ------------------------------------------------------------------------------
     def _initialize_episode(self, env_idx: torch.Tensor, options: dict):
         super()._initialize_episode(env_idx, options)
-        with torch.device(self.device):
-            b = len(env_idx)
-            xy = self._sample(env_idx, *self.SPAWN_XY)
-            q = yaw_quat(self._sample(env_idx, *self.YAW_RANGE))
-            p = torch.cat([xy, torch.zeros(b, 1)], dim=-1)
-            self.stand.set_pose(Pose.create_from_pq(p, q))
-            ball = p + rotate(q, torch.tensor([-self.BALL_OUT, 0.0, self.ball_height()]))
-            self.ball.set_pose(Pose.create_from_pq(ball, q))
-            self.ball.set_linear_velocity(torch.zeros(b, 3))
-            self.ball.set_angular_velocity(torch.zeros(b, 3))
+        stand, _ = self._sample_table_pose(env_idx, self.SPAWN_XY, self.YAW_RANGE)
+        self._place(self.stand, stand)
+        self._place(self.ball, shifted(stand, (-self.BALL_OUT, 0.0, self.ball_height())))
 
     def _ring_frame(self) -> Pose:
         """World pose of the ring centre (stand axes), (N,)."""
-        local = torch.tensor([-self.ring_offset(), 0.0, self.RING_HEIGHT], device=self.device)
-        return Pose.create_from_pq(self.stand.pose.p + rotate(self.stand.pose.q, local), self.stand.pose.q)
+        return shifted(self.stand.pose, (-self.ring_offset(), 0.0, self.RING_HEIGHT))
 
     def evaluate(self) -> dict:
         offset = (self._ring_frame().inv() * self.ball.pose).p
-        lo, hi = (torch.tensor(v, device=self.device) for v in self.SUCCESS_REGION)
-        in_hoop = ((offset >= lo) & (offset <= hi)).all(dim=-1)
-        return dict(success=in_hoop, ball_height_to_ring=offset[:, 2])
-
-    def _get_obs_extra(self, info: dict) -> dict:
-        obs = super()._get_obs_extra(info)
-        if "state" in self.obs_mode:
-            obs.update(ball_pose=self.ball.pose.raw_pose, stand_pose=self.stand.pose.raw_pose)
-        return obs
+        return dict(success=in_bounds(offset, self.SUCCESS_REGION), ball_height_to_ring=offset[:, 2])
 
     # -- demo ---------------------------------------------------------------------------------
     def demo_keyframes(self) -> list[Keyframe]:

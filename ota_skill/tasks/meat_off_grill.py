@@ -25,14 +25,11 @@ is what this task implements.
 table area beside the grill's open side; RLBench's ``success`` proximity sensor) and the
 gripper grasps nothing (``NothingGrasped``).
 
-**Differences from RLBench.** RLBench's grill and meats live in a binary scene file; here they
-are primitives (:mod:`ota_skill.tasks._grill`). The hood is a roof on a back and a side wall,
-open toward the far end and toward the robot's midline, and the grate stands on legs: the hand
-enters sideways, pitched down, because the Panda cannot hold a low grasp pointing away from
-itself this close to its base (wrist limit). The yaw range is narrowed from +-pi (reach, and the
-roof's corner must stay clear of the hand's rest pose). RLBench's proximity sensor becomes an
-explicit box in the grill frame that must hold the chicken's centre (its real extents are
-unknown), and success is checked after each act step rather than at every simulation step. The
+**Differences from RLBench.** The grill and the meats are primitives, not RLBench's binary scene:
+the hooded grill of :mod:`ota_skill.tasks._grill`, which the hand enters sideways and pitched
+down (the Panda's wrist limit rules out a low grasp pointing away from it), its yaw narrowed from
++-pi. ``SUCCESS_REGION``, a box on the table in the grill frame, stands in for RLBench's proximity
+sensor (its real extents are unknown) and is checked after each act step, not every simulation step. The
 steak is a distractor only (variation 1 is not implemented).
 
 **Demo keyframes.** approach (hand pointing down above the table in front of the hood's
@@ -50,21 +47,21 @@ from __future__ import annotations
 
 import torch
 from mani_skill.utils.registration import register_env
-from mani_skill.utils.structs.pose import Pose
 
 from ota_skill.sim import ActiveCameraEnv, Keyframe
-from ota_skill.sim.poses import pose7, yaw_quat
 from ota_skill.tasks import _grill as grill
 
 
 @register_env("OTA-MeatOffGrill-v1", max_episode_steps=ActiveCameraEnv.MAX_STEPS)
-class MeatOffGrillEnv(ActiveCameraEnv):
+class MeatOffGrillEnv(grill.GrillTask):
     """Take the chicken from under the grill's hood onto the table beside it."""
 
     SPAWN_XY = grill.SPAWN_XY
     """(low, high) of the grill centre (x, y) (m, world)."""
     YAW_RANGE = grill.YAW_RANGE
     """(low, high) of the grill yaw (rad)."""
+    START_Z = grill.GRATE_Z
+    """Height of the surface both meats start on (m, grill frame): the grate's top."""
     CHICKEN_SPAWN = ((-0.02, 0.085), (0.06, 0.11))
     """(low, high) of the chicken centre (x, y) on the grate (m, grill frame)."""
     STEAK_XY = (0.0, -0.095)
@@ -82,64 +79,19 @@ class MeatOffGrillEnv(ActiveCameraEnv):
     DROP = 0.01
     """Height above its resting height at which the demo releases the chicken (m)."""
 
-    # -- scene --------------------------------------------------------------------------------
-    def _load_scene(self, options: dict):
-        self.grill = grill.build_grill(self.scene)
-        self.chicken = grill.build_chicken(self.scene)
-        self.steak = grill.build_steak(self.scene)
-
-    # -- episode ------------------------------------------------------------------------------
-    def _initialize_episode(self, env_idx: torch.Tensor, options: dict):
-        super()._initialize_episode(env_idx, options)
-        with torch.device(self.device):
-            b = len(env_idx)
-            xy = self._sample(env_idx, *self.SPAWN_XY)
-            q = yaw_quat(self._sample(env_idx, *self.YAW_RANGE))
-            pose = Pose.create_from_pq(torch.cat([xy, torch.zeros(b, 1)], -1), q)
-            self.grill.set_pose(pose)
-            chicken = torch.cat([self._sample(env_idx, *self.CHICKEN_SPAWN),
-                                 torch.full((b, 1), grill.GRATE_Z + grill.CHICKEN_HALF[2])], -1)
-            steak = torch.tensor([*self.STEAK_XY, grill.GRATE_Z + grill.STEAK_HALF[2]]).expand(b, 3)
-            for body, local in ((self.chicken, chicken), (self.steak, steak)):
-                body.set_pose(Pose.create_from_pq(grill.to_world(pose, local), q))
-                body.set_linear_velocity(torch.zeros(b, 3))
-                body.set_angular_velocity(torch.zeros(b, 3))
-
-    def evaluate(self) -> dict:
-        local = grill.to_local(self.grill.pose, self.chicken.pose.p)
-        placed = grill.in_box(local, self.SUCCESS_REGION)
-        released = ~self.agent.is_grasping(self.chicken)
-        return dict(success=placed & released, is_placed=placed, is_released=released)
-
-    def _get_obs_extra(self, info: dict) -> dict:
-        obs = super()._get_obs_extra(info)
-        if "state" in self.obs_mode:
-            obs.update(grill_pose=self.grill.pose.raw_pose, chicken_pose=self.chicken.pose.raw_pose,
-                       steak_pose=self.steak.pose.raw_pose)
-        return obs
-
     # -- demo ---------------------------------------------------------------------------------
     def demo_keyframes(self) -> list[Keyframe]:
-        g = self.grill.pose
-        n = self.num_envs
-        chicken = grill.to_local(g, self.chicken.pose.p)
-        down = chicken.clone()
-        down[:, 1], down[:, 2] = self.PLACE_Y, grill.CHICKEN_HALF[2] + self.DROP
-        grasp, place = grill.grasp_local(chicken), grill.grasp_local(down)
+        grasp, place = self._grasp_and_place(self.PLACE_Y, grill.CHICKEN_HALF[2] + self.DROP)
         lifted = grasp + torch.tensor([0.0, 0.0, self.LIFT], device=self.device)
         clear = lifted.clone()
         clear[:, 1] = self.CLEAR_Y
         above = clear.clone()
         above[:, 2] = self.APPROACH_Z
-        tilted, pointing_down = grill.grasp_quat(g), grill.down_quat(g)
-        opened, closed = torch.ones(n, device=self.device), torch.zeros(n, device=self.device)
-        view_in, view_over = grill.view_ray(g, grill.VIEW_IN), grill.view_ray(g, grill.VIEW_OVER)
-        waypoints = [
-            ("approach", above, pointing_down, opened, view_over),
-            ("grasp", grasp, tilted, closed, view_in),
-            ("lift", lifted, tilted, closed, view_in),
-            ("withdraw", clear, tilted, closed, view_in),
-            ("place", place, tilted, opened, view_in),
-        ]
-        return [Keyframe(name, pose7(grill.to_world(g, p), q), grip, self.view_towards(grill.to_world(g, p), look))
-                for name, p, q, grip, look in waypoints]
+        tilted, pointing_down = grill.grasp_quat(self.grill.pose), grill.down_quat(self.grill.pose)
+        return self._keyframes([
+            ("approach", above, pointing_down, True, grill.VIEW_OVER),
+            ("grasp", grasp, tilted, False, grill.VIEW_IN),
+            ("lift", lifted, tilted, False, grill.VIEW_IN),
+            ("withdraw", clear, tilted, False, grill.VIEW_IN),
+            ("place", place, tilted, True, grill.VIEW_IN),
+        ])

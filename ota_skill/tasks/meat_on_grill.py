@@ -26,14 +26,11 @@ is what this task implements.
 above the grate; RLBench's ``success`` proximity sensor on the grill) and the gripper grasps
 nothing (``NothingGrasped``).
 
-**Differences from RLBench.** RLBench's grill and meats live in a binary scene file; here they
-are primitives (:mod:`ota_skill.tasks._grill`). The hood is a roof on a back and a side wall,
-open toward the far end and toward the robot's midline, and the grate stands on legs: the hand
-enters sideways, pitched down, because the Panda cannot hold a low grasp pointing away from
-itself this close to its base (wrist limit). The yaw range is narrowed from +-pi (reach, and the
-roof's corner must stay clear of the hand's rest pose). RLBench's proximity sensor becomes an
-explicit box in the grill frame that must hold the chicken's centre (its real extents are
-unknown), and success is checked after each act step rather than at every simulation step. The
+**Differences from RLBench.** As in ``meat_off_grill``: primitives in place of RLBench's binary
+scene (:mod:`ota_skill.tasks._grill`: a hooded grill the hand enters sideways, pitched down, as
+the Panda's wrist cannot hold a low grasp pointing away from it), a yaw range narrowed from +-pi,
+and ``SUCCESS_REGION``, a box just above the grate in the grill frame, for RLBench's proximity sensor on the
+grill (its real extents are unknown), checked after each act step rather than every simulation step. The
 demo grasps the chicken on the table more steeply (``TABLE_PITCH``) than under the roof, so it
 puts the chicken down 25 deg nose-up; the steak is a distractor only (variation 1 is not
 implemented).
@@ -54,21 +51,21 @@ import math
 
 import torch
 from mani_skill.utils.registration import register_env
-from mani_skill.utils.structs.pose import Pose
 
 from ota_skill.sim import ActiveCameraEnv, Keyframe
-from ota_skill.sim.poses import pose7, yaw_quat
 from ota_skill.tasks import _grill as grill
 
 
 @register_env("OTA-MeatOnGrill-v1", max_episode_steps=ActiveCameraEnv.MAX_STEPS)
-class MeatOnGrillEnv(ActiveCameraEnv):
+class MeatOnGrillEnv(grill.GrillTask):
     """Put the chicken from the table onto the grate under the grill's hood."""
 
     SPAWN_XY = grill.SPAWN_XY
     """(low, high) of the grill centre (x, y) (m, world)."""
     YAW_RANGE = grill.YAW_RANGE
     """(low, high) of the grill yaw (rad)."""
+    START_Z = 0.0
+    """Height of the surface both meats start on (m, grill frame): the table."""
     CHICKEN_SPAWN = ((-0.02, 0.31), (0.06, 0.37))
     """(low, high) of the chicken centre (x, y) on the table (m, grill frame)."""
     STEAK_XY = (0.23, 0.33)
@@ -86,61 +83,17 @@ class MeatOnGrillEnv(ActiveCameraEnv):
     DROP = 0.015
     """Height above its resting height at which the demo releases the tilted chicken (m)."""
 
-    # -- scene --------------------------------------------------------------------------------
-    def _load_scene(self, options: dict):
-        self.grill = grill.build_grill(self.scene)
-        self.chicken = grill.build_chicken(self.scene)
-        self.steak = grill.build_steak(self.scene)
-
-    # -- episode ------------------------------------------------------------------------------
-    def _initialize_episode(self, env_idx: torch.Tensor, options: dict):
-        super()._initialize_episode(env_idx, options)
-        with torch.device(self.device):
-            b = len(env_idx)
-            xy = self._sample(env_idx, *self.SPAWN_XY)
-            q = yaw_quat(self._sample(env_idx, *self.YAW_RANGE))
-            pose = Pose.create_from_pq(torch.cat([xy, torch.zeros(b, 1)], -1), q)
-            self.grill.set_pose(pose)
-            chicken = torch.cat([self._sample(env_idx, *self.CHICKEN_SPAWN),
-                                 torch.full((b, 1), grill.CHICKEN_HALF[2])], -1)
-            steak = torch.tensor([*self.STEAK_XY, grill.STEAK_HALF[2]]).expand(b, 3)
-            for body, local in ((self.chicken, chicken), (self.steak, steak)):
-                body.set_pose(Pose.create_from_pq(grill.to_world(pose, local), q))
-                body.set_linear_velocity(torch.zeros(b, 3))
-                body.set_angular_velocity(torch.zeros(b, 3))
-
-    def evaluate(self) -> dict:
-        local = grill.to_local(self.grill.pose, self.chicken.pose.p)
-        placed = grill.in_box(local, self.SUCCESS_REGION)
-        released = ~self.agent.is_grasping(self.chicken)
-        return dict(success=placed & released, is_placed=placed, is_released=released)
-
-    def _get_obs_extra(self, info: dict) -> dict:
-        obs = super()._get_obs_extra(info)
-        if "state" in self.obs_mode:
-            obs.update(grill_pose=self.grill.pose.raw_pose, chicken_pose=self.chicken.pose.raw_pose,
-                       steak_pose=self.steak.pose.raw_pose)
-        return obs
-
     # -- demo ---------------------------------------------------------------------------------
     def demo_keyframes(self) -> list[Keyframe]:
         g = self.grill.pose
-        n = self.num_envs
-        chicken = grill.to_local(g, self.chicken.pose.p)
-        down = chicken.clone()
-        down[:, 1], down[:, 2] = self.PLACE_Y, grill.GRATE_Z + grill.CHICKEN_HALF[2] + self.DROP
-        grasp, place = grill.grasp_local(chicken), grill.grasp_local(down)
+        grasp, place = self._grasp_and_place(self.PLACE_Y, grill.GRATE_Z + grill.CHICKEN_HALF[2] + self.DROP)
         above = grasp + torch.tensor([0.0, 0.0, self.PREGRASP_HEIGHT], device=self.device)
         lifted = grasp.clone()
         lifted[:, 2] = self.CARRY_Z
         tilted, steep, pointing_down = grill.grasp_quat(g), grill.grasp_quat(g, self.TABLE_PITCH), grill.down_quat(g)
-        opened, closed = torch.ones(n, device=self.device), torch.zeros(n, device=self.device)
-        view_in, view_over = grill.view_ray(g, grill.VIEW_IN), grill.view_ray(g, grill.VIEW_OVER)
-        waypoints = [
-            ("approach", above, pointing_down, opened, view_over),
-            ("grasp", grasp, steep, closed, view_over),
-            ("lift", lifted, pointing_down, closed, view_over),
-            ("place", place, tilted, opened, view_in),
-        ]
-        return [Keyframe(name, pose7(grill.to_world(g, p), q), grip, self.view_towards(grill.to_world(g, p), look))
-                for name, p, q, grip, look in waypoints]
+        return self._keyframes([
+            ("approach", above, pointing_down, True, grill.VIEW_OVER),
+            ("grasp", grasp, steep, False, grill.VIEW_OVER),
+            ("lift", lifted, pointing_down, False, grill.VIEW_OVER),
+            ("place", place, tilted, True, grill.VIEW_IN),
+        ])

@@ -37,11 +37,10 @@ import math
 import sapien
 import torch
 from mani_skill.utils.registration import register_env
-from mani_skill.utils.structs.pose import Pose
 
 from ota_skill.sim import ActiveCameraEnv, Keyframe
 from ota_skill.sim.build import DARK, METAL, Link, box, build_articulated, cylinder
-from ota_skill.sim.poses import pose7, rotate, tool_quat, yaw_quat
+from ota_skill.sim.poses import pose7, rotate, tool_quat
 
 
 @register_env("OTA-OpenDrawer-v1", max_episode_steps=ActiveCameraEnv.MAX_STEPS)
@@ -109,30 +108,19 @@ class OpenDrawerEnv(ActiveCameraEnv):
         self.chest = build_articulated(self.scene, "chest", shell, links,
                                        initial_pose=sapien.Pose(p=[-0.07, 0.47, 0]))
         self.drawer_joint = self.chest.joints_map[f"drawer_{self.DRAWER}_joint"]
+        self.observe_state(drawer_qpos=self.drawer_joint, chest_pose=self.chest)
 
     # -- episode ------------------------------------------------------------------------------
     def _initialize_episode(self, env_idx: torch.Tensor, options: dict):
         super()._initialize_episode(env_idx, options)
-        with torch.device(self.device):
-            b = len(env_idx)
-            xy = self._sample(env_idx, *self.SPAWN_XY)
-            yaw = self._sample(env_idx, *self.YAW_RANGE)
-            p = torch.cat([xy, torch.zeros(b, 1)], dim=-1)
-            self.chest.set_pose(Pose.create_from_pq(p, yaw_quat(yaw)))
-            self.chest.set_qpos(torch.zeros(b, self.chest.max_dof))
-            self.chest.set_qvel(torch.zeros(b, self.chest.max_dof))
-            self.chest_yaw = getattr(self, "chest_yaw", torch.zeros(self.num_envs))
-            self.chest_yaw[env_idx] = yaw
+        pose, yaw = self._sample_table_pose(env_idx, self.SPAWN_XY, self.YAW_RANGE)
+        self._place(self.chest, pose, qpos=torch.zeros(len(env_idx), self.chest.max_dof, device=self.device))
+        self.chest_yaw = getattr(self, "chest_yaw", torch.zeros(self.num_envs, device=self.device))
+        self.chest_yaw[env_idx] = yaw
 
     def evaluate(self) -> dict:
         opened = self.drawer_joint.qpos
         return dict(success=opened > self.OPEN_THRESHOLD, drawer_opening=opened)
-
-    def _get_obs_extra(self, info: dict) -> dict:
-        obs = super()._get_obs_extra(info)
-        if "state" in self.obs_mode:
-            obs.update(drawer_qpos=self.drawer_joint.qpos, chest_pose=self.chest.pose.raw_pose)
-        return obs
 
     # -- demo ---------------------------------------------------------------------------------
     def _handle_frame(self) -> tuple[torch.Tensor, torch.Tensor]:

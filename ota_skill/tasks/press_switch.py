@@ -32,11 +32,10 @@ import math
 import sapien
 import torch
 from mani_skill.utils.registration import register_env
-from mani_skill.utils.structs.pose import Pose
 
 from ota_skill.sim import ActiveCameraEnv, Keyframe
 from ota_skill.sim.build import DARK, RED, WHITE, Link, box, build_articulated
-from ota_skill.sim.poses import pose7, rotate, tool_quat, yaw_quat
+from ota_skill.sim.poses import pose7, rotate, tool_quat
 
 
 @register_env("OTA-PressSwitch-v1", max_episode_steps=ActiveCameraEnv.MAX_STEPS)
@@ -76,27 +75,17 @@ class PressSwitchEnv(ActiveCameraEnv):
         self.switch = build_articulated(self.scene, "switch", [box((bx, by, bz), p=(0, 0, bz), color=WHITE)],
                                         [lever], initial_pose=sapien.Pose(p=[0.05, 0, 0]))
         self.lever_joint = self.switch.joints_map["lever_joint"]
+        self.observe_state(lever_qpos=self.lever_joint, switch_pose=self.switch)
 
     # -- episode ------------------------------------------------------------------------------
     def _initialize_episode(self, env_idx: torch.Tensor, options: dict):
         super()._initialize_episode(env_idx, options)
-        with torch.device(self.device):
-            b = len(env_idx)
-            xy = self._sample(env_idx, *self.SPAWN_XY)
-            yaw = self._sample(env_idx, *self.YAW_RANGE)
-            self.switch.set_pose(Pose.create_from_pq(torch.cat([xy, torch.zeros(b, 1)], -1), yaw_quat(yaw)))
-            self.switch.set_qpos(torch.full((b, 1), self.LEVER_START))
-            self.switch.set_qvel(torch.zeros(b, 1))
+        pose, _ = self._sample_table_pose(env_idx, self.SPAWN_XY, self.YAW_RANGE)
+        self._place(self.switch, pose, qpos=torch.full((len(env_idx), 1), self.LEVER_START, device=self.device))
 
     def evaluate(self) -> dict:
         turned = (self.lever_joint.qpos - self.LEVER_START).abs()
         return dict(success=turned > self.FLIP_THRESHOLD, lever_turn=turned)
-
-    def _get_obs_extra(self, info: dict) -> dict:
-        obs = super()._get_obs_extra(info)
-        if "state" in self.obs_mode:
-            obs.update(lever_qpos=self.lever_joint.qpos, switch_pose=self.switch.pose.raw_pose)
-        return obs
 
     # -- demo ---------------------------------------------------------------------------------
     def demo_keyframes(self) -> list[Keyframe]:

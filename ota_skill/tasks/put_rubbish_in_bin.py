@@ -45,11 +45,10 @@ import math
 import sapien
 import torch
 from mani_skill.utils.registration import register_env
-from mani_skill.utils.structs.pose import Pose
 
 from ota_skill.sim import ActiveCameraEnv, Keyframe
 from ota_skill.sim.build import DARK, RED, WHITE, box, build_body, cylinder, sphere
-from ota_skill.sim.poses import pose7, rotate, tool_quat, yaw_quat
+from ota_skill.sim.poses import in_bounds, pose7, rotate, shifted, to_local, tool_quat
 
 PAPER = (0.85, 0.85, 0.78, 1.0)
 """Colour of the crumpled paper (rgba)."""
@@ -119,15 +118,13 @@ class PutRubbishInBinEnv(ActiveCameraEnv):
             box((hx, w / 2, hz), p=(0, hy - w / 2, hz), color=WHITE), box((hx, w / 2, hz), p=(0, -hy + w / 2, hz), color=WHITE),
         ]
         self.bin = build_body(self.scene, "bin", walls, body_type="kinematic", initial_pose=sapien.Pose(p=[0.15, 0, 0]))
+        self.observe_state(rubbish_pose=self.rubbish, bin_pose=self.bin, tomato_poses=self.tomatoes)
 
     # -- episode ------------------------------------------------------------------------------
     def _initialize_episode(self, env_idx: torch.Tensor, options: dict):
         super()._initialize_episode(env_idx, options)
         with torch.device(self.device):
-            b = len(env_idx)
-            xy = self._sample(env_idx, *self.SPAWN_XY)
-            yaw = self._sample(env_idx, *self.YAW_RANGE)
-            base_p, base_q = torch.cat([xy, torch.zeros(b, 1)], -1), yaw_quat(yaw)
+            base, _ = self._sample_table_pose(env_idx, self.SPAWN_XY, self.YAW_RANGE)
             slots = torch.tensor([[*s, 0.0] for s in self.SLOTS])
             # RLBench: the rubbish swaps with tomato 1, with tomato 2, or stays (1/3 each)
             swap = (self._sample(env_idx, 0.0, 3.0) // 1).clamp(max=2).long()
@@ -135,25 +132,12 @@ class PutRubbishInBinEnv(ActiveCameraEnv):
             lift = torch.tensor([0.0, 0.0, self.RUBBISH_CORE_HALF[2]])
             bodies = [(self.rubbish, lift), (self.tomatoes[0], torch.zeros(3)), (self.tomatoes[1], torch.zeros(3))]
             for k, (body, dz) in enumerate(bodies):
-                local = slots[order[:, k]] + dz
-                body.set_pose(Pose.create_from_pq(base_p + rotate(base_q, local), base_q))
-                body.set_linear_velocity(torch.zeros(b, 3))
-                body.set_angular_velocity(torch.zeros(b, 3))
-            bin_local = torch.tensor([*self.BIN_OFFSET, 0.0])
-            self.bin.set_pose(Pose.create_from_pq(base_p + rotate(base_q, bin_local), base_q))
+                self._place(body, shifted(base, slots[order[:, k]] + dz))
+            self._place(self.bin, shifted(base, (*self.BIN_OFFSET, 0.0)))
 
     def evaluate(self) -> dict:
-        local = rotate(self.bin.pose.inv().q, self.rubbish.pose.p - self.bin.pose.p)
-        lo, hi = (torch.tensor(v, device=self.device) for v in self.SUCCESS_REGION)
-        in_bin = ((local >= lo) & (local <= hi)).all(-1)
+        in_bin = in_bounds(to_local(self.bin.pose, self.rubbish.pose.p), self.SUCCESS_REGION)
         return dict(success=in_bin, rubbish_in_bin=in_bin)
-
-    def _get_obs_extra(self, info: dict) -> dict:
-        obs = super()._get_obs_extra(info)
-        if "state" in self.obs_mode:
-            obs.update(rubbish_pose=self.rubbish.pose.raw_pose, bin_pose=self.bin.pose.raw_pose,
-                       tomato_poses=torch.cat([t.pose.raw_pose for t in self.tomatoes], -1))
-        return obs
 
     # -- demo ---------------------------------------------------------------------------------
     def demo_keyframes(self) -> list[Keyframe]:

@@ -57,7 +57,7 @@ from mani_skill.utils.structs.pose import Pose
 
 from ota_skill.sim import ActiveCameraEnv, Keyframe
 from ota_skill.sim.build import DARK, METAL, box, build_body
-from ota_skill.sim.poses import pose7, rotate, tool_quat, yaw_quat
+from ota_skill.sim.poses import in_bounds, pose7, rotate, to_local, to_world, tool_quat, yaw_quat
 
 NOTES = (0.35, 0.55, 0.3, 1.0)
 """Colour of the bundles of notes (rgba)."""
@@ -146,41 +146,29 @@ class TakeMoneyOutSafeEnv(ActiveCameraEnv):
                                  density=self.NOTES_DENSITY)
                       for i, z in enumerate(tops)]
         self.target = self.notes[self.SHELF]
+        self.observe_state(notes_pose=self.target, safe_pose=self.safe)
 
     # -- episode ------------------------------------------------------------------------------
     def _initialize_episode(self, env_idx: torch.Tensor, options: dict):
         super()._initialize_episode(env_idx, options)
         with torch.device(self.device):
             b = len(env_idx)
-            xy = self._sample(env_idx, *self.SPAWN_XY)
-            yaw = self.MOUTH_YAW + self._sample(env_idx, *self.YAW_RANGE)
-            safe_p = torch.cat([xy, torch.zeros(b, 1)], -1)
-            safe_q = yaw_quat(yaw)
-            self.safe.set_pose(Pose.create_from_pq(safe_p, safe_q))
+            safe, yaw = self._sample_table_pose(env_idx, self.SPAWN_XY, self.YAW_RANGE, yaw_offset=self.MOUTH_YAW)
+            self._place(self.safe, safe)
             for notes, top in zip(self.notes, self._shelf_tops()):
                 local = torch.cat([self._sample(env_idx, *self.MONEY_BOUNDARY),
                                    torch.full((b, 1), top + self.NOTES_HALF[2])], -1)
                 turn = self._sample(env_idx, *self.MONEY_YAW)
-                notes.set_pose(Pose.create_from_pq(safe_p + rotate(safe_q, local), yaw_quat(yaw + turn)))
-                notes.set_linear_velocity(torch.zeros(b, 3))
-                notes.set_angular_velocity(torch.zeros(b, 3))
+                self._place(notes, Pose.create_from_pq(to_world(safe, local), yaw_quat(yaw + turn)))
             if not hasattr(self, "place_local"):
                 self.place_local = torch.zeros(self.num_envs, 3)
             self.place_local[env_idx] = torch.cat([self._sample(env_idx, *self.PLACE_BOUNDARY),
                                                    self._sample(env_idx, *self.PLACE_YAW)[:, None]], -1)
 
     def evaluate(self) -> dict:
-        local = rotate(self.safe.pose.inv().q, self.target.pose.p - self.safe.pose.p)
-        lo, hi = (torch.tensor(v, device=self.device) for v in self.SUCCESS_REGION)
-        in_region = ((local >= lo) & (local <= hi)).all(-1)
+        in_region = in_bounds(to_local(self.safe.pose, self.target.pose.p), self.SUCCESS_REGION)
         grasped = self.agent.is_grasping(self.target)
         return dict(success=in_region & ~grasped, notes_in_placement=in_region, is_grasped=grasped)
-
-    def _get_obs_extra(self, info: dict) -> dict:
-        obs = super()._get_obs_extra(info)
-        if "state" in self.obs_mode:
-            obs.update(notes_pose=self.target.pose.raw_pose, safe_pose=self.safe.pose.raw_pose)
-        return obs
 
     # -- demo ---------------------------------------------------------------------------------
     def demo_keyframes(self) -> list[Keyframe]:
@@ -190,14 +178,14 @@ class TakeMoneyOutSafeEnv(ActiveCameraEnv):
         mouth_in, across = rotate(safe.q, x_axis), rotate(safe.q, y_axis)
         up = torch.tensor([0.0, 0.0, 1.0], device=dev).expand_as(mouth_in)
         grasp_q = tool_quat(mouth_in, across)  # level, into the compartment, fingers close across the bundle
-        local = rotate(safe.inv().q, notes.p - safe.p)
+        local = to_local(safe, notes.p)
         local[:, 0] = -self.SAFE_HALF[0] + self.GRASP_INSET
         local[:, 2] += self.GRASP_LIFT
-        grasp = safe.p + rotate(safe.q, local)
+        grasp = to_world(safe, local)
         pulled = grasp - mouth_in * self.PULL[0] + up * self.PULL[1]
         place_q = quaternion_multiply(safe.q, yaw_quat(self.place_local[:, 2]))
-        place = safe.p + rotate(safe.q, torch.cat([self.place_local[:, :2],
-                                                   torch.full_like(self.place_local[:, :1], self.PLACE_HEIGHT)], -1))
+        place = to_world(safe, torch.cat([self.place_local[:, :2],
+                                          torch.full_like(self.place_local[:, :1], self.PLACE_HEIGHT)], -1))
         place_tool_q = tool_quat(rotate(place_q, x_axis), rotate(place_q, y_axis))
         n = self.num_envs
         opened, closed = torch.ones(n, device=dev), torch.zeros(n, device=dev)

@@ -56,7 +56,7 @@ from mani_skill.utils.structs.pose import Pose
 
 from ota_skill.sim import ActiveCameraEnv, Keyframe
 from ota_skill.sim.build import DARK, METAL, WHITE, box, build_body
-from ota_skill.sim.poses import pose7, rotate, tool_quat, yaw_quat
+from ota_skill.sim.poses import in_bounds, pose7, rotate, shifted, tool_quat
 
 
 @register_env("OTA-UnplugCharger-v1", max_episode_steps=ActiveCameraEnv.MAX_STEPS)
@@ -128,37 +128,24 @@ class UnplugChargerEnv(ActiveCameraEnv):
                    box((lx, ly, lz), p=(lx, 0, 0), color=METAL)]
         self.charger = build_body(self.scene, "charger", charger, density=self.CHARGER_DENSITY,
                                   initial_pose=sapien.Pose(p=[face, 0, h]))
+        self.observe_state(charger_pose=self.charger, panel_pose=self.panel)
 
     # -- episode ------------------------------------------------------------------------------
     def _initialize_episode(self, env_idx: torch.Tensor, options: dict):
         super()._initialize_episode(env_idx, options)
-        with torch.device(self.device):
-            b = len(env_idx)
-            xy = self._sample(env_idx, *self.SPAWN_XY)
-            q = yaw_quat(self._sample(env_idx, *self.YAW_RANGE))
-            p = torch.cat([xy, torch.zeros(b, 1)], dim=-1)
-            self.panel.set_pose(Pose.create_from_pq(p, q))
-            plugged = p + rotate(q, torch.tensor([-self.PANEL_HALF[0], 0.0, self.SOCKET_HEIGHT]))
-            self.charger.set_pose(Pose.create_from_pq(plugged, q))
-            self.charger.set_linear_velocity(torch.zeros(b, 3))
-            self.charger.set_angular_velocity(torch.zeros(b, 3))
+        panel, _ = self._sample_table_pose(env_idx, self.SPAWN_XY, self.YAW_RANGE)
+        self._place(self.panel, panel)
+        self._place(self.charger, self._plugged_frame(panel))
 
-    def _plugged_frame(self) -> Pose:
-        """World pose of the plugged-in charger origin (on the panel face, socket axes), (N,)."""
-        local = torch.tensor([-self.PANEL_HALF[0], 0.0, self.SOCKET_HEIGHT], device=self.device)
-        return Pose.create_from_pq(self.panel.pose.p + rotate(self.panel.pose.q, local), self.panel.pose.q)
+    def _plugged_frame(self, panel: Pose | None = None) -> Pose:
+        """World pose of the plugged-in charger origin (on the panel face, socket axes) for a panel pose
+        (default: where the panel is), (N,)."""
+        return shifted(self.panel.pose if panel is None else panel, (-self.PANEL_HALF[0], 0.0, self.SOCKET_HEIGHT))
 
     def evaluate(self) -> dict:
         offset = (self._plugged_frame().inv() * self.charger.pose).p
-        lo, hi = (torch.tensor(v, device=self.device) for v in self.SUCCESS_REGION)
-        in_socket = ((offset >= lo) & (offset <= hi)).all(dim=-1)
+        in_socket = in_bounds(offset, self.SUCCESS_REGION)
         return dict(success=~in_socket, charger_in_socket=in_socket, pulled_out=-offset[:, 0])
-
-    def _get_obs_extra(self, info: dict) -> dict:
-        obs = super()._get_obs_extra(info)
-        if "state" in self.obs_mode:
-            obs.update(charger_pose=self.charger.pose.raw_pose, panel_pose=self.panel.pose.raw_pose)
-        return obs
 
     # -- demo ---------------------------------------------------------------------------------
     def demo_keyframes(self) -> list[Keyframe]:
