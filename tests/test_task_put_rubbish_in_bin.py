@@ -1,6 +1,6 @@
-"""OTA-PutRubbishInBin-v1: construction, seeding, RLBench's rubbish / tomato swap, the scripted
-demo, the success region and the wrist camera's occlusion (the bin is out of its view while the
-hand is at the rubbish)."""
+"""OTA-PutRubbishInBin-v1: RLBench's rubbish / tomato swap and the task base's spawn range, the
+success region and the wrist camera's occlusion (the bin is out of its view while the hand is at
+the rubbish). Shared checks (seeding, state, evaluate at reset, the demo): tests/test_tasks.py."""
 
 from __future__ import annotations
 
@@ -13,7 +13,7 @@ from mani_skill.utils.structs.pose import Pose
 from ota_skill.sim.poses import rotate
 from ota_skill.tasks.put_rubbish_in_bin import PutRubbishInBinEnv
 
-from .conftest import pixels_of, run_demo, step_pose
+from .conftest import pixels_of
 
 TASK = "put_rubbish_in_bin"
 
@@ -32,23 +32,6 @@ def _slot_of(u, body) -> int:
     return d.index(min(d))
 
 
-def test_constructs_resets_steps(env):
-    obs, _ = env.reset(seed=0)
-    assert "rubbish_pose" in obs["extra"] and obs["extra"]["tomato_poses"].shape == (1, 14)
-    _, info = step_pose(env, env.unwrapped.agent.tcp.pose.raw_pose, torch.ones(1))
-    assert int(info["execution_status"][0]) == 0 and not bool(info["interacted"][0])
-
-
-def test_same_seed_same_scene(env):
-    def scene(seed):
-        env.reset(seed=seed)
-        u = env.unwrapped
-        return torch.cat([u.bin.pose.raw_pose, u.rubbish.pose.raw_pose, u.tomatoes[0].pose.raw_pose], -1)
-
-    assert torch.equal(scene(3), scene(3))
-    assert not torch.allclose(scene(3), scene(4))
-
-
 def test_rubbish_swaps_with_the_tomatoes(env):
     u = env.unwrapped
     (xlo, ylo), (xhi, yhi) = PutRubbishInBinEnv.SPAWN_XY
@@ -65,22 +48,13 @@ def test_rubbish_swaps_with_the_tomatoes(env):
     assert seen == {0, 1, 2}
 
 
-def test_evaluate_shapes_and_success_region(env):
+def test_success_region(env):
     env.reset(seed=0)
     u = env.unwrapped
-    ev = u.evaluate()
-    for key in ("success", "rubbish_in_bin"):
-        assert ev[key].shape == (1,) and ev[key].dtype == torch.bool
-    assert not bool(ev["success"][0])
+    assert not bool(u.evaluate()["success"][0])
     inside = u.bin.pose.p + torch.tensor([[0.0, 0.0, 0.03]])
     u.rubbish.set_pose(Pose.create_from_pq(inside, u.bin.pose.q))
     assert bool(u.evaluate()["success"][0])
-
-
-@pytest.mark.parametrize("seed", [0, 1, 2])
-def test_scripted_demo_succeeds(env, seed):
-    success, info = run_demo(env, seed)
-    assert success, f"status {info['execution_status'].tolist()}"
 
 
 def test_wrist_does_not_see_the_bin_at_the_rubbish(make_env):

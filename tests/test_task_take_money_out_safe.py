@@ -1,16 +1,13 @@
-"""OTA-TakeMoneyOutSafe-v1: construction, seeding, the scripted demo, the success condition
-(placement area and nothing grasped) and the overhead camera's occlusion of the bottom shelf."""
+"""OTA-TakeMoneyOutSafe-v1: the seeded place point, the success condition (placement area and
+nothing grasped) and the overhead camera's occlusion of the bottom shelf. Shared checks (seeding,
+spawn ranges, state, evaluate at reset, the demo): tests/test_tasks.py."""
 
 from __future__ import annotations
-
-import math
 
 import pytest
 import torch
 
-from ota_skill.tasks.take_money_out_safe import TakeMoneyOutSafeEnv
-
-from .conftest import pixels_of, run_demo, step_pose
+from .conftest import pixels_of
 
 TASK = "take_money_out_safe"
 
@@ -20,47 +17,12 @@ def env(make_env):
     return make_env(TASK, render_backend="none", obs_mode="state_dict")
 
 
-def test_constructs_resets_steps(env):
-    obs, _ = env.reset(seed=0)
-    assert "notes_pose" in obs["extra"] and "safe_pose" in obs["extra"]
-    _, info = step_pose(env, env.unwrapped.agent.tcp.pose.raw_pose, torch.ones(1))
-    assert int(info["execution_status"][0]) == 0 and not bool(info["interacted"][0])
-
-
-def test_same_seed_same_scene(env):
-    def scene(seed):
+def test_place_point_is_seeded(env):
+    def place(seed):
         env.reset(seed=seed)
-        u = env.unwrapped
-        return torch.cat([u.safe.pose.raw_pose, u.target.pose.raw_pose, u.place_local], -1)
+        return env.unwrapped.place_local.clone()
 
-    assert torch.equal(scene(3), scene(3))
-    assert not torch.allclose(scene(3), scene(4))
-
-
-def test_spawn_within_ranges(env):
-    u = env.unwrapped
-    (xlo, ylo), (xhi, yhi) = TakeMoneyOutSafeEnv.SPAWN_XY
-    lo, hi = (TakeMoneyOutSafeEnv.MOUTH_YAW + d for d in TakeMoneyOutSafeEnv.YAW_RANGE)
-    for seed in range(5):
-        env.reset(seed=seed)
-        p, q = u.safe.pose.p[0], u.safe.pose.q[0]
-        yaw = 2 * math.atan2(float(q[3]), float(q[0]))
-        assert xlo <= p[0] <= xhi and ylo <= p[1] <= yhi
-        assert lo - 1e-5 <= yaw <= hi + 1e-5
-
-
-def test_evaluate_shapes_and_initial_state(env):
-    env.reset(seed=0)
-    ev = env.unwrapped.evaluate()
-    for key in ("success", "notes_in_placement", "is_grasped"):
-        assert ev[key].shape == (1,) and ev[key].dtype == torch.bool
-    assert not bool(ev["notes_in_placement"][0]) and not bool(ev["success"][0])
-
-
-@pytest.mark.parametrize("seed", [0, 1, 2])
-def test_scripted_demo_succeeds(env, seed):
-    success, info = run_demo(env, seed)
-    assert success, f"status {info['execution_status'].tolist()}"
+    assert torch.equal(place(3), place(3))
 
 
 def test_holding_the_bundle_over_the_placement_area_is_not_success(env):
