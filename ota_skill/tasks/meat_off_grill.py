@@ -25,12 +25,12 @@ is what this task implements.
 table area beside the grill's open side; RLBench's ``success`` proximity sensor) and the
 gripper grasps nothing (``NothingGrasped``).
 
-**Differences from RLBench.** The grill and the meats are primitives, not RLBench's binary scene:
-the hooded grill of :mod:`ota_skill.tasks._grill`, which the hand enters sideways and pitched
-down (the Panda's wrist limit rules out a low grasp pointing away from it), its yaw narrowed from
-+-pi. ``SUCCESS_REGION``, a box on the table in the grill frame, stands in for RLBench's proximity
-sensor (its real extents are unknown) and is checked after each act step, not every simulation step. The
-steak is a distractor only (variation 1 is not implemented).
+**Differences from RLBench.** The grill and the meats are primitives, not RLBench's binary
+scene: the hooded grill of :mod:`ota_skill.tasks._grill`, which the hand enters sideways and
+pitched down (the Panda's wrist limit rules out a low grasp pointing away from it), its yaw
+narrowed from +-pi. ``SUCCESS_REGION``, a box on the table in the grill frame, stands in for
+RLBench's proximity sensor (its real extents are unknown) and is checked after each act step,
+not every simulation step. The steak is a distractor only (variation 1 is not implemented).
 
 **Demo keyframes.** approach (hand pointing down above the table in front of the hood's
 opening, open); grasp (slid in under the roof, close); lift by ``LIFT``; withdraw out of the

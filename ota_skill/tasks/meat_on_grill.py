@@ -28,12 +28,12 @@ nothing (``NothingGrasped``).
 
 **Differences from RLBench.** As in ``meat_off_grill``: primitives in place of RLBench's binary
 scene (:mod:`ota_skill.tasks._grill`: a hooded grill the hand enters sideways, pitched down, as
-the Panda's wrist cannot hold a low grasp pointing away from it), a yaw range narrowed from +-pi,
-and ``SUCCESS_REGION``, a box just above the grate in the grill frame, for RLBench's proximity sensor on the
-grill (its real extents are unknown), checked after each act step rather than every simulation step. The
-demo grasps the chicken on the table more steeply (``TABLE_PITCH``) than under the roof, so it
-puts the chicken down 25 deg nose-up; the steak is a distractor only (variation 1 is not
-implemented).
+the Panda's wrist cannot hold a low grasp pointing away from it), a yaw range narrowed from
++-pi, and ``SUCCESS_REGION``, a box just above the grate in the grill frame, for RLBench's
+proximity sensor on the grill (its real extents are unknown), checked after each act step rather
+than every simulation step. The demo grasps the chicken on the table more steeply
+(``TABLE_PITCH``) than under the roof, so it puts the chicken down 25 deg nose-up; the steak is
+a distractor only (variation 1 is not implemented).
 
 **Demo keyframes.** approach (hand pointing down, ``PREGRASP_HEIGHT`` above the grasp, open);
 grasp (pitched ``TABLE_PITCH``, close); lift to ``CARRY_Z``, hand pointing down; place (slid in
