@@ -202,7 +202,7 @@ class GrillTask(ActiveCameraEnv):
         down[:, 1], down[:, 2] = place_y, place_z
         return grasp_local(chicken), grasp_local(down)
 
-    def _keyframes(self, waypoints: list[tuple[str, torch.Tensor, torch.Tensor, bool, tuple[float, float]]]) -> list[Keyframe]:
+    def _keyframes(self, waypoints: list[tuple]) -> list[Keyframe]:
         """Keyframes of (name, grill-frame tool point (N, 3), tool orientation (N, 4), gripper open, view ray
         ``VIEW_IN`` or ``VIEW_OVER``): the demo viewpoint is where the ray from the tool point meets the sphere."""
         g = self.grill.pose
