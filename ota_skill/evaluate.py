@@ -89,7 +89,8 @@ def clip_pose(env: ActiveCameraEnv, pose: torch.Tensor) -> torch.Tensor:
     return torch.cat([pose[:, :3], quat / quat.norm(dim=-1, keepdim=True).clamp(min=1e-6), pose[:, 7:]], -1)
 
 
-def roi_entropy_of(env: ActiveCameraEnv, obs: dict, centre: torch.Tensor, camera: str = "active", env_index: int = 0) -> float:
+def roi_entropy_of(env: ActiveCameraEnv, obs: dict, centre: torch.Tensor, camera: str = "active",
+                   env_index: int = 0) -> float:
     """Mean binary entropy (bits) of the ROI cube (``ROI_SIZE``) around centre (1, 3) seen by one camera of env
     `env_index` in obs."""
     bounds = torch.tensor(env.SCENE_BOUNDS) + torch.tensor(env.grid.centre).repeat(2)
@@ -97,8 +98,9 @@ def roi_entropy_of(env: ActiveCameraEnv, obs: dict, centre: torch.Tensor, camera
     centre = torch.maximum(torch.minimum(centre.cpu(), hi), lo)
     cam, par = obs["sensor_data"][camera], obs["sensor_param"][camera]
     one = slice(env_index, env_index + 1)
-    return float(view_roi_entropy(cam["depth"][one].cpu(), par["intrinsic_cv"][one].cpu(), par["extrinsic_cv"][one].cpu(),
-                                  bounds, centre.float(), MEASURE_OCCUPANCY, ROI_SIZE)[0])
+    return float(view_roi_entropy(cam["depth"][one].cpu(), par["intrinsic_cv"][one].cpu(),
+                                  par["extrinsic_cv"][one].cpu(), bounds, centre.float(), MEASURE_OCCUPANCY,
+                                  ROI_SIZE)[0])
 
 
 def tool_errors(env: ActiveCameraEnv, pose: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
@@ -277,7 +279,8 @@ def evaluate(policy: Policy, task: str, seed_index: int, episodes: int, env=None
         videos = None
         if video_dir is not None:
             from ota_skill.video import EpisodeVideo
-            videos = [EpisodeVideo(Path(video_dir) / f"episode{e:03d}_seed{seed}.mp4", task) for e, seed in enumerate(seeds)]
+            videos = [EpisodeVideo(Path(video_dir) / f"episode{e:03d}_seed{seed}.mp4", task)
+                      for e, seed in enumerate(seeds)]
         return run_episodes(env, policy, seeds, videos)
     finally:
         if own:

@@ -357,8 +357,8 @@ class Trainer:
     def collect(self) -> None:
         """Online act steps while the replay is short of warm-up or above the replay ratio."""
         c, cfg, runner = self.counters, self.cfg, self.runner
-        while runner is not None and (len(self.replay) < cfg.warmup
-                                      or cfg.batch_size * (c.updates + 1) > cfg.replay_ratio * max(c.online_transitions, 1)):
+        while runner is not None and (len(self.replay) < cfg.warmup or cfg.batch_size * (c.updates + 1)
+                                      > cfg.replay_ratio * max(c.online_transitions, 1)):
             started = runner.obs is None
             episode = runner.step()
             if episode is not None:
@@ -370,7 +370,8 @@ class Trainer:
                 self.log.write({"update": c.updates, "episode": runner.episodes, **runner.episode_log})
                 runner.episode_log = None
         if len(self.replay) < cfg.warmup:
-            raise RuntimeError(f"{cfg.name}: {len(self.replay)} transitions (< warmup {cfg.warmup}) and no online episodes")
+            raise RuntimeError(f"{cfg.name}: {len(self.replay)} transitions (< warmup {cfg.warmup}) "
+                               "and no online episodes")
 
     def update(self) -> dict[str, float]:
         """One update of the stack on a prioritised batch; the batch's priorities follow its TD errors."""
@@ -387,9 +388,9 @@ class Trainer:
         c = self.counters
         rate = float(np.mean(c.successes)) if c.successes else math.nan
         if c.updates % self.prof.log_every == 0 or c.updates == self.cfg.updates:
-            self.log.write({"update": c.updates, "episode": c.episodes, "train/online_transitions": c.online_transitions,
-                            "train/replay": len(self.replay), "train/success_rate": rate, "train/wall_s": c.wall_s,
-                            **logs})
+            self.log.write({"update": c.updates, "episode": c.episodes,
+                            "train/online_transitions": c.online_transitions, "train/replay": len(self.replay),
+                            "train/success_rate": rate, "train/wall_s": c.wall_s, **logs})
         if self.bar is not None:
             self.bar.update(1)
             self.bar.set_postfix(episodes=c.episodes, success=f"{rate:.2f}")

@@ -531,3 +531,29 @@ def test_module_entry_point(board):
                          capture_output=True, text=True)
     assert out.returncode == 0, out.stderr
     assert "LEADERBOARD.md" in out.stdout
+
+
+README = Path(__file__).parents[1] / "README.md"
+
+
+def test_readme_tables_are_rebuilt_from_their_files_and_a_stale_cell_is_caught(tmp_path):
+    from ota_skill.leaderboard import readme
+    root = README.parent
+    assert readme.check_readme(README, root) == []
+    copy = tmp_path / "README.md"
+    copy.write_text(README.read_text().replace("| Random (active) | 0.00 |", "| Random (active) | 0.50 |"))
+    assert readme.check_readme(copy, root) == ["outcomes"]
+    assert readme.write_readme(copy, root) == ["outcomes", "levers", "measurements", "vor"]
+    assert readme.check_readme(copy, root) == [] and copy.read_text() == README.read_text()
+    copy.write_text("<!-- table: nope -->\n| a |\n<!-- end table -->\n")
+    with pytest.raises(ValueError, match="unknown generated tables"):
+        readme.check_readme(copy, root)
+
+
+def test_rounding_is_half_up_from_the_decimal_form_and_the_worst_camera_rule():
+    from ota_skill.leaderboard import readme
+    from ota_skill.leaderboard.paper import read_paper_results
+    assert [readme._round(x, 2) for x in (0.075, 0.0125, 0.625, 2.205)] == ["0.08", "0.01", "0.63", "2.21"]
+    worst = readme.worst_cameras(read_paper_results())
+    assert worst["meat_off_grill"] == ("overhead", "wrist") and worst["press_switch"] == ()
+    assert worst["unplug_charger"] == ("front",) and set(worst) == set(TASKS)

@@ -5,6 +5,7 @@ from pathlib import Path
 
 from ota_skill.cli import ERROR_EXIT, run_command
 from ota_skill.leaderboard.generate import check, render
+from ota_skill.leaderboard.readme import check_readme, write_readme
 from ota_skill.leaderboard.schema import RESULTS_SCHEMA, VIEWPOINTS_SCHEMA, LeaderboardError, schema_markdown
 
 
@@ -17,20 +18,39 @@ def parser() -> argparse.ArgumentParser:
     p.add_argument("--schema", action="store_true", help="print the CSV schemas as markdown and exit")
     p.add_argument("--check", action="store_true",
                    help="write nothing; exit 1 where the committed LEADERBOARD.md or figures differ from the data's")
+    p.add_argument("--readme", type=Path, nargs="?", const=Path("README.md"), default=None, metavar="README",
+                   help="rebuild the README's generated tables from their committed files instead (default README.md; "
+                        "with --check: compare)")
     return p
 
 
-def _check(args: argparse.Namespace, out: Path) -> int:
-    """Report where the committed files differ from the data's; 1 where any does."""
-    problems = check(args.results, out, args.viewpoints)
+def _verdict(problems: list[str], ok: str, fix: str) -> int:
+    """Print each problem and how to fix them (exit status 1), or `ok` (0)."""
     for line in problems:
         print(f"leaderboard --check: {line}", file=sys.stderr)
     if problems:
-        print(f"leaderboard --check: {len(problems)} difference(s); regenerate with `python -m "
-              f"ota_skill.leaderboard` and commit the result", file=sys.stderr)
+        print(f"leaderboard --check: {len(problems)} difference(s); {fix} and commit the result", file=sys.stderr)
         return 1
-    print(f"{out / 'LEADERBOARD.md'} and its figures are what the data gives")
+    print(ok)
     return 0
+
+
+def _readme(args: argparse.Namespace) -> int:
+    """Rebuild the README's generated tables, or with --check report the ones that differ."""
+    root = args.readme.resolve().parent
+    if not args.check:
+        print(f"rebuilt {', '.join(write_readme(args.readme, root))} in {args.readme}")
+        return 0
+    stale = check_readme(args.readme, root)
+    return _verdict([f"{args.readme}: table {name!r} differs from its file" for name in stale],
+                    f"{args.readme}: its generated tables are what their files give",
+                    "rebuild them with `python -m ota_skill.leaderboard --readme`")
+
+
+def _check(args: argparse.Namespace, out: Path) -> int:
+    """Report where the committed files differ from the data's."""
+    return _verdict(check(args.results, out, args.viewpoints), f"{out / 'LEADERBOARD.md'} and its figures are what "
+                    "the data gives", "regenerate with `python -m ota_skill.leaderboard`")
 
 
 def _render(args: argparse.Namespace, out: Path) -> int:
@@ -42,6 +62,8 @@ def _render(args: argparse.Namespace, out: Path) -> int:
 def main(argv: list[str] | None = None) -> int:
     """`python -m ota_skill.leaderboard`: regenerate LEADERBOARD.md and figures from the CSVs (--check: compare)."""
     args = parser().parse_args(argv)
+    if args.readme is not None:
+        return run_command("leaderboard", (LeaderboardError, ValueError, OSError), lambda: _readme(args))
     if args.schema:
         print(f"## results.csv\n\n{schema_markdown(RESULTS_SCHEMA)}\n\n## viewpoints.csv\n\n"
               f"{schema_markdown(VIEWPOINTS_SCHEMA)}")

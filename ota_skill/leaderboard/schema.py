@@ -60,12 +60,13 @@ class Column:
 def _metric_columns() -> tuple[Column, ...]:
     """The metric columns, one per `metrics.METRICS`, with their ranges."""
     spec = {
-        "sr": ("success rate (`metrics.success_rate`)", 0, 1, False),
-        "el": (f"episode length, a failure counts {MAX_STEPS} (`metrics.episode_length`)", 1, MAX_STEPS, False),
-        "ef": ("execution-failure rate (`metrics.execution_failure_rate`)", 0, 1, False),
-        "to": ("timeout rate (`metrics.timeout_rate`)", 0, 1, False),
-        "fi": ("steps to first interaction (`metrics.first_interaction`)", 1, MAX_STEPS, False),
-        "ni": ("non-interactive steps per episode (`metrics.non_interactive_steps`)", 0, MAX_STEPS, False),
+        "sr": ("success rate (mean of `metrics.episode_values('sr')`)", 0, 1, False),
+        "el": (f"episode length, a failure counts {MAX_STEPS} (mean of `metrics.episode_values('el')`)", 1, MAX_STEPS,
+               False),
+        "ef": ("execution-failure rate (mean of `metrics.episode_values('ef')`)", 0, 1, False),
+        "to": ("timeout rate (mean of `metrics.episode_values('to')`)", 0, 1, False),
+        "fi": ("steps to first interaction (mean of `metrics.episode_values('fi')`)", 1, MAX_STEPS, False),
+        "ni": ("non-interactive steps per episode (mean of `metrics.episode_values('ni')`)", 0, MAX_STEPS, False),
         "assig": ("ASSIG, bits per ROI voxel (`metrics.assig`)", None, None, True),
         "assig_max": ("largest per-episode ASSIG term (`metrics.assig_max`)", None, None, True),
         "aiig": ("AIIG, bits per ROI voxel (`metrics.aiig`)", None, None, True),

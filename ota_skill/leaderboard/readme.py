@@ -1,0 +1,123 @@
+"""The README's results tables, generated from committed files (``python -m ota_skill.leaderboard --readme``).
+
+Each table sits between ``<!-- table: <name> (...) -->`` and ``<!-- end table -->`` in the README; `README_TABLES`
+names its source file and its builder. ``--readme`` rewrites the tables in place, ``--readme --check`` fails
+where a committed table differs from what its file gives. Numbers are rounded half up from their decimal
+form (0.075 -> 0.08), as a reader would.
+"""
+import re
+from collections.abc import Callable
+from decimal import ROUND_HALF_UP, Decimal
+from pathlib import Path
+
+import pandas as pd
+
+from ota_skill.files import atomic_write_text
+from ota_skill.leaderboard.display import markdown_table
+from ota_skill.leaderboard.paper import read_paper_results
+from ota_skill.names import METHODS, paper_name
+
+CAMERAS = ("front", "overhead", "wrist")
+"""The fixed cameras of the VOR table, in its column order."""
+WORST_MARGIN = 0.05
+"""A camera is among the paper's worst for a task when its C2F SR (Table I) is within this of the lowest."""
+LOW_OCCLUSION_SR = 0.8
+"""When even the worst camera's C2F SR reaches this, no camera is the worst (low occlusion)."""
+
+
+def _round(x: float, digits: int) -> str:
+    """x rounded half up at `digits` decimals, from its shortest decimal form."""
+    return str(Decimal(repr(float(x))).quantize(Decimal(1).scaleb(-digits), rounding=ROUND_HALF_UP))
+
+
+def outcomes_table(csv: Path) -> str:
+    """How the episodes end, mean over the tasks, the project's methods by success (`result_proportion_quick.csv`)."""
+    df = pd.read_csv(csv)
+    df = df[df.method.isin([paper_name[m] for m in METHODS])].sort_values("success", kind="stable")
+    cols = ["success", "timeout", "execution failure"]
+    return markdown_table(pd.DataFrame({"method": df.method, **{c: [_round(x, 2) for x in df[c]] for c in cols}}))
+
+
+def levers_table(csv: Path) -> str:
+    """Ours at quick with one TD change at a time (`benchmarks/quick_levers.py` -> `quick_levers.csv`)."""
+    df = pd.read_csv(csv)
+
+    def strict(row) -> str:
+        return "" if pd.isna(row.strict_sr) else f"{_round(row.strict_sr, 1)} / {_round(row.strict_ef, 1)}"
+
+    return markdown_table(pd.DataFrame({
+        "task": df.task, "variant": df.variant,
+        "NBP within one voxel: all / final / others": [
+            " / ".join(_round(r[c], 2) for c in ("nbp_within_1", "nbp_final_within_1", "nbp_other_within_1"))
+            for _, r in df.iterrows()],
+        "NBV ROI within one voxel": [_round(x, 2) for x in df.nbv_within_1],
+        **{k.upper(): [_round(x, 1) for x in df[k]] for k in ("sr", "ef", "to")},
+        "strict executor: SR / EF": [strict(r) for r in df.itertuples()]}))
+
+
+def worst_cameras(paper: pd.DataFrame) -> dict[str, tuple[str, ...]]:
+    """Per task, the fixed camera(s) with which the paper's C2F did worst (Table I SR; `WORST_MARGIN`), or none
+    where every camera reached `LOW_OCCLUSION_SR`."""
+    sr = paper[(paper.table == "Table I") & (paper.metric == "sr") & (paper.statistic == "mean")
+               & paper.method.isin([f"c2f_{c}" for c in CAMERAS]) & (paper.task != "avg")]
+    out = {}
+    for task, rows in sr.groupby("task"):
+        by_camera = {m.removeprefix("c2f_"): v for m, v in zip(rows.method, rows.value)}
+        low = min(by_camera.values())
+        out[task] = () if low >= LOW_OCCLUSION_SR else tuple(c for c in CAMERAS if by_camera[c] <= low + WORST_MARGIN)
+    return out
+
+
+def vor_table(csv: Path) -> str:
+    """Normalised VOR per fixed camera (`ota_skill.vor` -> `tasks/vor/vor.csv`), the paper's worst camera in bold."""
+    vor = pd.read_csv(csv).pivot(index="task", columns="camera", values="normalised")
+    worst = worst_cameras(read_paper_results())
+    rows = []
+    for task in vor.index:
+        cells = {c: _round(vor.loc[task, c], 2) for c in CAMERAS}
+        rows.append({"task": task, **{c: f"**{v}**" if c in worst[task] else v for c, v in cells.items()},
+                     "paper's worst camera": " and ".join(worst[task]) or "none (low occlusion)"})
+    return markdown_table(pd.DataFrame(rows))
+
+
+def measurements_table(csv: Path) -> str:
+    """What was measured on the 2-core machine, each with the command that measures it (`measurements.csv`)."""
+    return markdown_table(pd.read_csv(csv, dtype=str, keep_default_na=False))
+
+
+README_TABLES: dict[str, tuple[str, Callable[[Path], str]]] = {
+    "outcomes": ("leaderboard/figures/result_proportion_quick.csv", outcomes_table),
+    "levers": ("benchmarks/results/quick_levers.csv", levers_table),
+    "vor": ("tasks/vor/vor.csv", vor_table),
+    "measurements": ("benchmarks/results/measurements.csv", measurements_table),
+}
+"""Table name -> (its source file relative to the repository root, its builder)."""
+BLOCK = re.compile(r"(<!-- table: (\w+)[^\n]*-->\n)(.*?)(<!-- end table -->)", re.S)
+"""A generated table in the README: its opening marker (with the name), the table, the closing marker."""
+
+
+def readme_tables(readme: Path, root: Path) -> str:
+    """The README's text with every generated table rebuilt from its source under `root`."""
+    text = readme.read_text()
+    names = [m.group(2) for m in BLOCK.finditer(text)]
+    if unknown := sorted(set(names) - set(README_TABLES)):
+        raise ValueError(f"{readme}: unknown generated tables {unknown}; known: {sorted(README_TABLES)}")
+
+    def build(m: re.Match) -> str:
+        source, builder = README_TABLES[m.group(2)]
+        return f"{m.group(1)}{builder(root / source)}\n{m.group(4)}"
+
+    return BLOCK.sub(build, text)
+
+
+def write_readme(readme: Path, root: Path) -> list[str]:
+    """Rebuild the README's generated tables in place; their names."""
+    atomic_write_text(readme, readme_tables(readme, root))
+    return [m.group(2) for m in BLOCK.finditer(readme.read_text())]
+
+
+def check_readme(readme: Path, root: Path) -> list[str]:
+    """The generated tables whose committed text differs from what their files give."""
+    fresh = {m.group(2): m.group(3) for m in BLOCK.finditer(readme_tables(readme, root))}
+    return [name for m in BLOCK.finditer(readme.read_text()) if fresh[name := m.group(2)] != m.group(3)]
+
