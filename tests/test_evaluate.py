@@ -5,6 +5,7 @@ import importlib.util
 import math
 from pathlib import Path
 
+import pandas as pd
 import pytest
 import torch
 from safetensors.torch import load_file
@@ -131,9 +132,9 @@ def test_every_executor_status_has_a_metrics_name():
 
 
 EXAMPLE = Path(__file__).parents[1] / "leaderboard" / "submissions" / "scripted_waypoints"
-EXAMPLE_EPISODES = Path(__file__).parents[1] / "leaderboard" / "episodes" / "quick" / "0e471bca0364.jsonl"
+LEADERBOARD = Path(__file__).parents[1] / "leaderboard"
 COMMITTED_THREADS = 2
-"""Torch threads of the evaluation that wrote `EXAMPLE_EPISODES` (its results row's device: 2 torch threads)."""
+"""Torch threads of the evaluation that wrote the example's committed episodes (its row's device: 2 torch threads)."""
 
 
 def test_one_env_at_a_time_gives_the_committed_records():
@@ -148,7 +149,10 @@ def test_one_env_at_a_time_gives_the_committed_records():
     spec.loader.exec_module(module)
     policy = module.ScriptedWaypoints(load_file(str(EXAMPLE / "weights.safetensors")), "press_switch")
     policy.bind(env)
-    context, committed = read_records(EXAMPLE_EPISODES)
+    rows = pd.read_csv(LEADERBOARD / "results.csv")
+    row = rows[(rows.method == "scripted_waypoints") & (rows.task == "press_switch") & (rows.profile == "quick")]
+    assert row.device.item().endswith(f"{COMMITTED_THREADS} torch threads")
+    context, committed = read_records(LEADERBOARD / "episodes" / "quick" / f"{row.run_id.item()}.jsonl")
     assert (context["method"], context["task"], context["seed"]) == ("scripted_waypoints", "press_switch", 0)
     threads = torch.get_num_threads()
     torch.set_num_threads(COMMITTED_THREADS)  # the ROI entropies' float32 sums depend on the thread count
