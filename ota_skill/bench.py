@@ -38,7 +38,7 @@ import torch
 from tqdm import tqdm
 
 from ota_skill import __version__, episodes, leaderboard, tasks
-from ota_skill.profiles import PROFILES
+from ota_skill.profiles import PROFILES, get_profile
 from ota_skill.evaluate import evaluate
 from ota_skill.metrics import PROTOCOL_EPISODES, PROTOCOL_SEEDS, EpisodeRecord, summarise
 from ota_skill.names import KNOWN_METHODS, METHODS, TASKS
@@ -144,7 +144,8 @@ def execute(run: Run, runs_root: str, use_wandb: bool = False,
     if video:
         from ota_skill.video import video_dir
         videos = video_dir(runs_root, run.profile, run.task, run.method, run.seed)
-    records = evaluate(policy, run.task, run.seed, run.episodes, video_dir=videos)
+    records = evaluate(policy, run.task, run.seed, run.episodes, video_dir=videos,
+                       num_envs=get_profile(run.profile).num_envs)
     key = dict(method=run.method, task=run.task, seed=run.seed, profile=run.profile)
     row = leaderboard.result_row(summarise(records), episodes=run.episodes, updates=policy.meta["updates"],
                                  demos=resolve(run.method, run.profile).demos, device=device_name(),

@@ -31,6 +31,9 @@ class Profile:
     """Updates between checkpoints."""
     log_every: int = 100
     """Updates between metrics rows."""
+    num_envs: int = 1
+    """Envs stepped together in the trainer's online episodes and the evaluation (more than one needs the GPU
+    simulation; every profile here keeps 1: the N > 1 paths have not run on a GPU yet)."""
     seconds_per_run: float = 6 * 3600
     """What one benchmark run (train + evaluate one task and method) is planned to take (s): quick as measured
     by the last grid (137 min for 64 runs on 2 Ray workers); paper a guess of 6 GPU-hours, never measured."""

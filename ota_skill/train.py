@@ -86,9 +86,12 @@ TRAIN_OBS_MODE = "rgb+depth"
 """What training renders: the agents read RGB-D only (segmentation would cost a second picture per camera)."""
 
 
-def make_env(task: str, camera_set: str):
-    """A one-env training/rendering env of a task and camera set (CPU rendering without CUDA)."""
+def make_env(task: str, camera_set: str, num_envs: int = 1):
+    """A training/rendering env of a task and camera set (CPU rendering without CUDA; more than one env: the GPU
+    simulation)."""
     kwargs = {} if torch.cuda.is_available() else {"render_backend": "cpu"}
+    if num_envs > 1:
+        kwargs.update(num_envs=num_envs, sim_backend="physx_cuda")
     return tasks.make(task, camera_set=camera_set, obs_mode=TRAIN_OBS_MODE, **kwargs)
 
 
@@ -120,29 +123,55 @@ def fill_demos(stack: Stack, replay: PrioritizedReplayBuffer, episodes: list, rn
 
 
 # -- online episodes ----------------------------------------------------------------------------------
+def _env_rows(rows: dict[str, torch.Tensor], i: int) -> dict[str, torch.Tensor]:
+    """Env i's part (1, ...) of batched replay fields."""
+    return {k: v[i:i + 1] for k, v in rows.items()}
+
+
 class OnlineRunner:
-    """Steps one env with the stack: observe (active) -> act -> auxiliary rewards -> replay rows.
+    """Steps the N envs of one env (`num_envs`) with the stack: observe (active) -> act -> auxiliary rewards ->
+    replay rows, per env.
 
     The next-state fields of step t are step t + 1's inputs; the last step of an episode takes them from
     `Stack.preview` of the final observation (the camera stays where it is). An episode's rows are handed
-    over when it ends, as one chain (so that n-step returns can be formed along it).
+    over when it ends, as one chain (so that n-step returns can be formed along it); its env takes the next
+    training seed at the next step, with ManiSkill's partial reset when N > 1 (the others go on).
     """
 
     def __init__(self, env, stack: Stack, seeds: Iterator[int], deterministic: bool = True):
         self.env, self.stack, self.seeds, self.deterministic = env, stack, seeds, deterministic
         cfg = stack.config
         self.occupancy = OccupancyConfig(stride=cfg.occupancy_stride, samples=cfg.occupancy_samples)
-        self.obs, self.pending, self.steps, self.rows = None, None, 0, []
-        self.episodes, self.successes = 0, deque(maxlen=SUCCESS_WINDOW)
-        self.episode_log: dict | None = None
+        self.n = env.unwrapped.num_envs
+        self.obs, self.pending, self.steps = None, [None] * self.n, [0] * self.n
+        self.rows: list[list] = [[] for _ in range(self.n)]
+        self.to_reset, self.env_seeds = list(range(self.n)), [0] * self.n
+        self.started, self.episodes, self.successes = 0, 0, deque(maxlen=SUCCESS_WINDOW)
+        self.episode_logs: list[dict] = []
+        """One row per episode ended since the trainer last read them (success, length, execution failure)."""
 
-    def step(self) -> tuple[dict, torch.Tensor, torch.Tensor] | None:
-        """One act step (after its observe step); at the end of an episode its rows (T, ...), terminal and timeout."""
+    def _reset(self) -> None:
+        """Start the next training episode in every env of `to_reset` (all of them at first)."""
+        for i in self.to_reset:
+            self.env_seeds[i] = next(self.seeds)
+            self.pending[i], self.steps[i], self.rows[i] = None, 0, []
+        if self.n == 1:
+            self.obs, _ = self.env.reset(seed=self.env_seeds[0])
+        elif len(self.to_reset) == self.n:
+            self.obs, _ = self.env.reset(seed=list(self.env_seeds))
+        else:
+            idx = torch.tensor(self.to_reset, device=self.env.unwrapped.device)
+            self.obs, _ = self.env.reset(seed=list(self.env_seeds), options={"env_idx": idx})
+        self.stack.reset()
+        self.started += len(self.to_reset)
+        self.to_reset = []
+
+    def step(self) -> list[tuple[dict, torch.Tensor, torch.Tensor]]:
+        """One act step of every env (after its observe step); the rows (T, ...), terminal and timeout of each
+        episode that ended with it."""
         stack = self.stack
-        if self.obs is None:
-            self.obs, _ = self.env.reset(seed=next(self.seeds))
-            stack.reset()
-            self.pending, self.steps, self.rows = None, 0, []
+        if self.to_reset:
+            self._reset()
         obs_t = self.obs
         obs_v = obs_t
         if stack.active:
@@ -150,29 +179,36 @@ class OnlineRunner:
             obs_v, *_ = self.env.step({"view": view})
         pose = stack.act(obs_v, self.deterministic).action
         rows, roi = dict(stack.step_rows), stack.roi
-        if self.pending is not None:
-            self.rows.append(self._finish(self.pending, rows))
+        for i in range(self.n):
+            if self.pending[i] is not None:
+                self.rows[i].append(self._finish(self.pending[i], _env_rows(rows, i)))
         obs_n, _, terminated, truncated, info = self.env.step({"pose": pose})
-        self.steps += 1
-        truncated = truncated | (self.steps >= ActiveCameraEnv.MAX_STEPS)
+        self.steps = [t + 1 for t in self.steps]
+        truncated = truncated.cpu() | (torch.tensor(self.steps) >= ActiveCameraEnv.MAX_STEPS)
         nbv_aux, nbp_aux = self.aux_rewards(obs_t, obs_v, obs_n, roi, info)
-        success = info["success"].float().cpu()
-        self.pending = ({**{k: v.cpu() for k, v in rows.items()}, TASK_REWARD.name: augment.TERMINAL_REWARD * success,
-                         **stack.nbv.layer_config.keys.row(aux_reward=nbv_aux.cpu()),
-                         **stack.nbp.layer_config.keys.row(aux_reward=nbp_aux.cpu())},
-                        terminated.cpu(), truncated.cpu() & ~terminated.cpu())
-        if not bool(terminated[0] | truncated[0]):
-            self.obs = obs_n
-            return None
-        self.rows.append(self._finish(self.pending, None, stack.preview(obs_n)))
-        self.episodes += 1
-        self.successes.append(float(success[0]))
-        self.episode_log = {"train/episode_success": float(success[0]), "train/episode_length": self.steps,
-                            "train/execution_failure": float(info["fail"][0])}
-        episode = ({k: torch.cat([r[k] for r, _, _ in self.rows]) for k in self.rows[0][0]},
-                   torch.cat([t for _, t, _ in self.rows]), torch.cat([o for _, _, o in self.rows]))
-        self.obs, self.pending, self.rows = None, None, []
-        return episode
+        success, terminated = info["success"].float().cpu(), terminated.cpu()
+        pending = ({**{k: v.cpu() for k, v in rows.items()}, TASK_REWARD.name: augment.TERMINAL_REWARD * success,
+                    **stack.nbv.layer_config.keys.row(aux_reward=nbv_aux.cpu()),
+                    **stack.nbp.layer_config.keys.row(aux_reward=nbp_aux.cpu())})
+        timeout = truncated & ~terminated
+        self.pending = [(_env_rows(pending, i), terminated[i:i + 1], timeout[i:i + 1]) for i in range(self.n)]
+        self.obs = obs_n
+        ended = [i for i in range(self.n) if bool(terminated[i] | truncated[i])]
+        if not ended:
+            return []
+        preview = stack.preview(obs_n)
+        episodes = []
+        for i in ended:
+            self.rows[i].append(self._finish(self.pending[i], None, _env_rows(preview, i)))
+            self.episodes += 1
+            self.successes.append(float(success[i]))
+            self.episode_logs.append({"train/episode_success": float(success[i]), "train/episode_length": self.steps[i],
+                                      "train/execution_failure": float(info["fail"][i])})
+            chain = self.rows[i]
+            episodes.append(({k: torch.cat([r[k] for r, _, _ in chain]) for k in chain[0][0]},
+                             torch.cat([t for _, t, _ in chain]), torch.cat([o for _, _, o in chain])))
+        self.to_reset = ended
+        return episodes
 
     def _finish(self, pending, next_rows: dict | None, preview: dict | None = None):
         """A pending row with its next-state fields from the next step's rows (or a preview)."""
@@ -323,13 +359,17 @@ class Trainer:
         self.replay = PrioritizedReplayBuffer(self.stack.replay_elements(), cfg.replay_capacity, cfg.replay_alpha,
                                               cfg.replay_beta, rng=replay_rng)
         self.counters = Counters()
-        self.env = self.runner = self.log = self.bar = None
+        self.env = self.online_env = self.runner = self.log = self.bar = None
         self.clock = time.time()
 
     def fill(self, task: str, episodes: list, demo_rng: np.random.Generator) -> None:
-        """Open the env (online episodes; fixed cameras re-render the demos) and add the demo transitions."""
-        if self.cfg.online or not self.cfg.active:
+        """Open the envs (one re-renders the demos of fixed cameras and, at the profile's `num_envs` 1, runs the
+        online episodes; more envs get their own) and add the demo transitions."""
+        n = self.prof.num_envs
+        if (self.cfg.online and n == 1) or not self.cfg.active:
             self.env = make_env(task, self.cfg.camera_set)
+        if self.cfg.online:
+            self.online_env = self.env if n == 1 else make_env(task, self.cfg.camera_set, n)
         self.counters.demo_transitions = fill_demos(self.stack, self.replay, episodes, demo_rng, self.env)
 
     def restore(self) -> None:
@@ -345,7 +385,7 @@ class Trainer:
         c = self.counters
         if self.cfg.online:
             seeds = (base_seed + k for k in range(c.env_episode, 10**9))
-            self.runner = OnlineRunner(self.env, self.stack, seeds, deterministic=self.cfg.explore_std == 0)
+            self.runner = OnlineRunner(self.online_env, self.stack, seeds, deterministic=self.cfg.explore_std == 0)
             self.runner.successes.extend(c.successes)
             self.runner.episodes = c.episodes
         self.log = log
@@ -359,16 +399,15 @@ class Trainer:
         c, cfg, runner = self.counters, self.cfg, self.runner
         while runner is not None and (len(self.replay) < cfg.warmup or cfg.batch_size * (c.updates + 1)
                                       > cfg.replay_ratio * max(c.online_transitions, 1)):
-            started = runner.obs is None
-            episode = runner.step()
-            if episode is not None:
+            started = runner.started
+            for episode in runner.step():
                 self.replay.add(*self.stack.n_step_rows(*episode))
                 c.online_transitions += len(episode[1])
-            c.env_episode += started
-            if runner.episode_log is not None:
+            c.env_episode += runner.started - started
+            for k, row in enumerate(runner.episode_logs, start=runner.episodes - len(runner.episode_logs) + 1):
                 c.episodes, c.successes = runner.episodes, list(runner.successes)
-                self.log.write({"update": c.updates, "episode": runner.episodes, **runner.episode_log})
-                runner.episode_log = None
+                self.log.write({"update": c.updates, "episode": k, **row})
+            runner.episode_logs = []
         if len(self.replay) < cfg.warmup:
             raise RuntimeError(f"{cfg.name}: {len(self.replay)} transitions (< warmup {cfg.warmup}) "
                                "and no online episodes")
@@ -410,13 +449,13 @@ class Trainer:
             self.callback(event, asdict(self.counters))
 
     def close(self) -> None:
-        """Close the progress bar, the log and the env."""
+        """Close the progress bar, the log and the envs."""
         if self.bar is not None:
             self.bar.close()
         if self.log is not None:
             self.log.close()
-        if self.env is not None:
-            self.env.close()
+        for env in {id(e): e for e in (self.env, self.online_env) if e is not None}.values():
+            env.close()
 
 
 def train(task: str, method: str, seed: int = 0, profile: str | Profile = "quick", run_dir: str | Path | None = None,

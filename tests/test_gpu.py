@@ -82,3 +82,20 @@ def test_evaluation_over_parallel_envs_resets_ended_episodes_in_place():
     assert [r.env_seed for r in records] == eval_seeds(0, N + 2)
     assert all(r.end == "timeout" and r.length == 10 and len(r.entropy_initial) == 10 for r in records)
     assert all(not any(r.interacted) for r in records)
+
+
+@pytest.mark.gpu
+def test_training_collects_online_episodes_from_parallel_envs(tmp_path):
+    import json
+    from dataclasses import replace
+
+    from ota_skill.profiles import get_profile
+    from ota_skill.train import read_checkpoint, train
+    smoke = get_profile("smoke")
+    profile = replace(smoke, overrides={**smoke.overrides, "updates": 12, "replay_ratio": 4}, num_envs=N)
+    run_dir = train("press_switch", "ours", 0, profile, tmp_path / "run", progress=False, demo_root=tmp_path / "demos")
+    _, meta = read_checkpoint(run_dir)
+    assert meta["finished"] and meta["online_transitions"] >= N and meta["env_episode"] >= N
+    rows = [json.loads(x) for x in (run_dir / "metrics.jsonl").read_text().splitlines()]
+    ended = [r for r in rows if "train/episode_length" in r]
+    assert [r["episode"] for r in ended] == list(range(1, len(ended) + 1))
