@@ -40,15 +40,10 @@ from tqdm import tqdm
 from ota_skill import __version__, episodes, leaderboard, tasks
 from ota_skill.profiles import PROFILES, get_profile
 from ota_skill.evaluate import evaluate
-from ota_skill.metrics import PROTOCOL_EPISODES, PROTOCOL_SEEDS, EpisodeRecord, summarise
+from ota_skill.metrics import EpisodeRecord, summarise
 from ota_skill.names import KNOWN_METHODS, METHODS, TASKS
 from ota_skill.versions import row_version
 
-DEFAULT_EPISODES = PROTOCOL_EPISODES
-"""Evaluation episodes per seed when --episodes is not given: the profile's protocol (paper: 100 x 3 seeds)."""
-DEFAULT_SEEDS = PROTOCOL_SEEDS
-"""Training seeds per (method, task) when --seeds is not given: the paper's 3 on GPUs; one on CPU,
-so that quick's 8 x 8 grid is 64 runs."""
 Recorded = list[tuple[list[EpisodeRecord], str]]
 """Per results row, its episodes' records and the camera set they were evaluated with."""
 
@@ -217,9 +212,11 @@ def main(argv=None) -> int:
     p.add_argument("--all", action="store_true", help="every method in baselines/ on every task")
     p.add_argument("--tasks", help="comma-separated task names")
     p.add_argument("--methods", help="comma-separated method names")
-    p.add_argument("--seeds", type=int, help=f"training seeds per (method, task) (default {DEFAULT_SEEDS})")
+    p.add_argument("--seeds", type=int, help="training seeds per (method, task) (default: the profile's, "
+                   f"{ {p: q.seeds for p, q in PROFILES.items()} })")
     p.add_argument("--profile", choices=PROFILES, default="quick")
-    p.add_argument("--episodes", type=int, help=f"evaluation episodes per seed (default {DEFAULT_EPISODES})")
+    p.add_argument("--episodes", type=int, help="evaluation episodes per seed (default: the profile's, "
+                   f"{ {p: q.episodes for p, q in PROFILES.items()} })")
     p.add_argument("--executor", choices=("local", "ray"), default="local")
     p.add_argument("--ray-address", help="address of an existing Ray cluster (default: a local instance)")
     p.add_argument("--wandb", action="store_true", help="log training runs to wandb (offline unless logged in)")
@@ -237,8 +234,8 @@ def main(argv=None) -> int:
         p.error("--episodes must be >= 1")
     if args.seeds is not None and args.seeds < 1:
         p.error("--seeds must be >= 1")
-    args.episodes = args.episodes or DEFAULT_EPISODES[args.profile]
-    args.seeds = args.seeds or DEFAULT_SEEDS[args.profile]
+    args.episodes = args.episodes or PROFILES[args.profile].episodes
+    args.seeds = args.seeds or PROFILES[args.profile].seeds
     if args.wandb:
         import os
         os.environ.setdefault("WANDB_MODE", "offline")

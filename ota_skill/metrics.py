@@ -38,10 +38,6 @@ METRICS: tuple[str, ...] = ("sr", "el", "ef", "to", "fi", "ni", "assig", "assig_
 LOOKING: tuple[str, ...] = ("travel", "views", "views_per_success", "visibility")
 """What looking costs (not in the paper): further keys of `summarise` and leaderboard columns."""
 
-PROTOCOL_EPISODES: dict[str, int] = {"smoke": 2, "quick": 10, "paper": 100}
-"""Evaluation episodes per seed of each profile's protocol (paper Sec. V: 100 per seed)."""
-PROTOCOL_SEEDS: dict[str, int] = {"smoke": 1, "quick": 1, "paper": 3}
-"""Training seeds per (method, task) of each profile's protocol: the paper's 3 on GPUs, one on CPU (`bench`)."""
 
 
 @dataclass(frozen=True)

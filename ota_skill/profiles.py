@@ -31,6 +31,10 @@ class Profile:
     """Updates between checkpoints."""
     log_every: int = 100
     """Updates between metrics rows."""
+    episodes: int = 100
+    """Evaluation episodes per training seed of the protocol at this scale (paper: 100)."""
+    seeds: int = 3
+    """Training seeds per (method, task) of the protocol at this scale (paper: 3)."""
     num_envs: int = 1
     """Envs stepped together in the trainer's online episodes and the evaluation (more than one needs the GPU
     simulation; every profile here keeps 1: the N > 1 paths have not run on a GPU yet)."""
@@ -43,11 +47,11 @@ PROFILES: dict[str, Profile] = {
     "smoke": Profile("smoke", dict(width=8, latent=4, dense_feats=32, batch_size=4, updates=6, replay_capacity=256,
                                    replay_ratio=12, warmup=4, augment_every_n=4, occupancy_stride=8,
                                    occupancy_samples=16),
-                     max_demos=2, checkpoint_every=2, log_every=1, seconds_per_run=60),
+                     max_demos=2, checkpoint_every=2, log_every=1, episodes=2, seeds=1, seconds_per_run=60),
     "quick": Profile("quick", dict(width=8, latent=4, batch_size=8, updates=200, replay_capacity=4096,
                                    replay_ratio=80, warmup=16, augment_every_n=3, occupancy_stride=4,
                                    occupancy_samples=32, n_step=10, l1_lambda=0.3),
-                     lr_scale=4.0, checkpoint_every=50, log_every=10, seconds_per_run=130),
+                     lr_scale=4.0, checkpoint_every=50, log_every=10, episodes=10, seeds=1, seconds_per_run=130),
     "paper": Profile("paper"),
 }
 """Training profiles by name (the CLI's `--profile`), smallest first."""

@@ -6,9 +6,10 @@ from dataclasses import dataclass
 import numpy as np
 import pandas as pd
 
+from ota_skill import profiles
 from ota_skill.intervals import bootstrap_interval
 from ota_skill.leaderboard.display import SHORT_MARK, estimate
-from ota_skill.metrics import MAX_STEPS, PROTOCOL_EPISODES, PROTOCOL_SEEDS, EpisodeRecord, episode_values
+from ota_skill.metrics import MAX_STEPS, EpisodeRecord, episode_values
 from ota_skill.names import TASKS
 
 _BINARY = ("sr", "ef", "to")
@@ -27,7 +28,7 @@ class Cell:
     episodes: tuple[int, ...]
     """Episodes per seed."""
     short: bool
-    """Fewer episodes per seed or fewer seeds than the profile's protocol (`metrics.PROTOCOL_EPISODES` / `_SEEDS`)."""
+    """Fewer episodes per seed or fewer seeds than the profile's protocol (`Profile.episodes` / `.seeds`)."""
 
     @property
     def count(self) -> str:
@@ -62,7 +63,8 @@ def _task_cell(rows: pd.DataFrame, metric: str, records: dict[str, list[EpisodeR
     values = [_row_values(r, metric, records) for r in rows.itertuples()]
     profile = rows.profile.iloc[0]
     episodes = tuple(int(e) for e in rows.episodes)
-    short = (min(episodes) < PROTOCOL_EPISODES.get(profile, 0)) or (len(rows) < PROTOCOL_SEEDS.get(profile, 0))
+    protocol = profiles.PROFILES.get(profile)
+    short = protocol is not None and (min(episodes) < protocol.episodes or len(rows) < protocol.seeds)
     return Cell(float(rows[metric].mean()), float(rows[metric].std(ddof=0)),
                  None if any(v is None for v in values) else values, episodes, short)
 
