@@ -39,7 +39,7 @@ from mani_skill.utils.structs.pose import Pose
 
 from ota_skill import tasks
 from ota_skill.metrics import EpisodeRecord
-from ota_skill.sim import ActiveCameraEnv, Status
+from ota_skill.sim import ActiveCameraEnv, Status, reset_envs
 from ota_skill.sim.executor import flip_about_tool_axis, rotation_error
 from ota_skill.visibility import DemoProgress, visible_share
 from ota_skill.vision import ROI_SIZE, view_roi_entropy
@@ -129,6 +129,8 @@ class EpisodeInProgress:
                  video: "EpisodeVideo | None" = None):
         self.env_index, self.episode, self.seed, self.video = env_index, episode, seed, video
         self.initial_view = base.viewpoint[env_index:env_index + 1].clone()
+        self.initial_viewpoint = tuple(self.initial_view[0].tolist()) if base.observe_enabled else ()
+        """The record's `initial_viewpoint`: the reset view with an active camera, else empty."""
         self.progress = DemoProgress(base, env_index)
         self.steps: dict[str, list] = {k: [] for k in STEP_FIELDS}
         self.end: str | None = None
@@ -136,14 +138,12 @@ class EpisodeInProgress:
         if video is not None:
             video.start(base, seed)
 
-    def record(self, observe_enabled: bool) -> EpisodeRecord:
+    def record(self) -> EpisodeRecord:
         """The finished episode's record."""
         if self.video is not None:
             self.video.finish(self.end)
         return EpisodeRecord(success=self.end == "success", length=len(self.steps["statuses"]), end=self.end,
-                             env_seed=self.seed,
-                             initial_viewpoint=tuple(self.initial_view[0].tolist()) if observe_enabled else (),
-                             **self.steps)
+                             env_seed=self.seed, initial_viewpoint=self.initial_viewpoint, **self.steps)
 
 
 def run_episodes(env, policy: Policy, seeds: list[int], videos: list | None = None) -> list[EpisodeRecord]:
@@ -165,16 +165,11 @@ def run_episodes(env, policy: Policy, seeds: list[int], videos: list | None = No
     records: dict[int, EpisodeRecord] = {}
 
     def start(idx: list[int]):
-        """Reset envs `idx` with the next seeds (all of them at once at N = 1 or on the first call)."""
+        """Reset the envs of `idx` that get one of the seeds left (all of them on the first call)."""
         taken = {i: queue.pop(0) for i in idx[:len(queue)]}
         for i, (_, seed) in taken.items():
             env_seeds[i] = seed
-        if n == 1:
-            obs, _ = env.reset(seed=env_seeds[0])
-        elif len(idx) == n:
-            obs, _ = env.reset(seed=list(env_seeds))
-        else:
-            obs, _ = env.reset(seed=list(env_seeds), options={"env_idx": torch.tensor(list(taken), device=base.device)})
+        obs, _ = reset_envs(env, env_seeds, list(taken))
         policy.reset()
         for i, (e, seed) in taken.items():
             running[i] = EpisodeInProgress(base, i, e, seed, videos[e] if videos is not None else None)
@@ -185,7 +180,7 @@ def run_episodes(env, policy: Policy, seeds: list[int], videos: list | None = No
         obs = _step_all(env, policy, obs, running)
         ended = [i for i, r in enumerate(running) if r is not None and r.end is not None]
         for i in ended:
-            records[running[i].episode] = running[i].record(base.observe_enabled)
+            records[running[i].episode] = running[i].record()
             running[i] = None
         if ended and queue:
             obs = start(ended)

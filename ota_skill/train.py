@@ -279,8 +279,9 @@ class Trainer:
                 self.replay.add(*self.stack.n_step_rows(*episode))
                 c.online_transitions += len(episode[1])
             c.env_episode += runner.started - started
-            for k, row in enumerate(runner.episode_logs, start=runner.episodes - len(runner.episode_logs) + 1):
+            if runner.episode_logs:
                 c.episodes, c.successes = runner.episodes, list(runner.successes)
+            for k, row in enumerate(runner.episode_logs, start=runner.episodes - len(runner.episode_logs) + 1):
                 self.log.write({"update": c.updates, "episode": k, **row})
             runner.episode_logs = []
         if len(self.replay) < cfg.warmup:
@@ -329,8 +330,10 @@ class Trainer:
             self.bar.close()
         if self.log is not None:
             self.log.close()
-        for env in {id(e): e for e in (self.env, self.online_env) if e is not None}.values():
-            env.close()
+        if self.online_env is not None and self.online_env is not self.env:
+            self.online_env.close()
+        if self.env is not None:
+            self.env.close()
 
 
 def train(task: str, method: str, seed: int = 0, profile: str | Profile = "quick", run_dir: str | Path | None = None,

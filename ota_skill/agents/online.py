@@ -12,7 +12,7 @@ import torch
 from ota_skill.agents import augment, rewards
 from ota_skill.agents.qattention import TASK_REWARD
 from ota_skill.agents.stack import Stack
-from ota_skill.sim.active_env import ActiveCameraEnv
+from ota_skill.sim.active_env import ActiveCameraEnv, reset_envs
 from ota_skill.sim.executor import is_invalid
 from ota_skill.vision.occupancy import OccupancyConfig, roi_entropy
 
@@ -52,13 +52,7 @@ class OnlineRunner:
         for i in self.to_reset:
             self.env_seeds[i] = next(self.seeds)
             self.pending[i], self.steps[i], self.rows[i] = None, 0, []
-        if self.n == 1:
-            self.obs, _ = self.env.reset(seed=self.env_seeds[0])
-        elif len(self.to_reset) == self.n:
-            self.obs, _ = self.env.reset(seed=list(self.env_seeds))
-        else:
-            idx = torch.tensor(self.to_reset, device=self.env.unwrapped.device)
-            self.obs, _ = self.env.reset(seed=list(self.env_seeds), options={"env_idx": idx})
+        self.obs, _ = reset_envs(self.env, self.env_seeds, self.to_reset)
         self.stack.reset()
         self.started += len(self.to_reset)
         self.to_reset = []

@@ -112,8 +112,9 @@ def readme_tables(readme: Path, root: Path) -> str:
 
 def write_readme(readme: Path, root: Path) -> list[str]:
     """Rebuild the README's generated tables in place; their names."""
-    atomic_write_text(readme, readme_tables(readme, root))
-    return [m.group(2) for m in BLOCK.finditer(readme.read_text())]
+    text = readme_tables(readme, root)
+    atomic_write_text(readme, text)
+    return [m.group(2) for m in BLOCK.finditer(text)]
 
 
 def check_readme(readme: Path, root: Path) -> list[str]:
