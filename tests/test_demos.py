@@ -86,6 +86,19 @@ def test_cli_prints_success_count_and_reuses_the_cache(tmp_path, capsys):
     assert "cached" in capsys.readouterr().out
 
 
+def test_a_demo_does_not_depend_on_the_seeds_recorded_before_it(tmp_path):
+    # PhysX keeps contact state across resets: on one env, seed 6 after seed 5 differs from seed 6 alone
+    from ota_skill.demos import collect, task_version
+    from ota_skill.tasks import env_class
+    collect("press_switch", 2, first_seed=5, root=tmp_path / "after", quiet=True)
+    collect("press_switch", 1, first_seed=6, root=tmp_path / "alone", quiet=True)
+    version = task_version(env_class("press_switch"))
+    after, alone = (DemoStore("press_switch", version, tmp_path / d).read(6) for d in ("after", "alone"))
+    assert after.success and len(after.frames) == len(alone.frames)
+    for a, b in zip(after.frames, alone.frames):
+        assert np.array_equal(a.state, b.state) and np.array_equal(a.tcp_pose, b.tcp_pose)
+
+
 def test_cli_rejects_an_unknown_task(capsys):
     with pytest.raises(SystemExit):
         demos_main(["--task", "stack_blocks"])

@@ -31,17 +31,18 @@ DEFAULT_ROOT = Path(os.environ.get("OTA_DEMO_DIR", "demos_cache"))
 
 def task_version(env_cls: type) -> str:
     """Short hash of the code that determines a task's demos: its module, the task helpers it may share
-    (``ota_skill/tasks/_*.py``, e.g. the grill of both meat tasks), the sim layer and the recorder.
+    (``ota_skill/tasks/_*.py``, e.g. the grill of both meat tasks), the sim layer, the recorder and the
+    collection (one env per seed).
 
     The hash is taken over the syntax trees without docstrings, so editing documentation does
     not invalidate cached demos.
     """
     import ota_skill.sim as sim
     import ota_skill.tasks as task_package
-    from . import record
+    from . import collection, record
 
     h = hashlib.sha256()
-    sources = [inspect.getsourcefile(env_cls), inspect.getsourcefile(record)]
+    sources = [inspect.getsourcefile(env_cls), inspect.getsourcefile(record), inspect.getsourcefile(collection)]
     sources += sorted(str(p) for p in Path(inspect.getsourcefile(task_package)).parent.glob("_[!_]*.py"))
     sources += sorted(str(p) for p in Path(inspect.getsourcefile(sim)).parent.glob("*.py"))
     for path in sources:
