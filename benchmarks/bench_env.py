@@ -3,7 +3,9 @@
 Yardstick: one step of ManiSkill's own ``PickCube-v1`` with a 128x128 ``rgb+depth`` camera
 (the cost of one physics control step plus one render). Printed: env creation, one observe
 step (camera move + render of the active camera), one act step (IK, a joint path of many
-control steps, one render), voxelisation of one 128x128 view. Targets (issue 2): observe
+control steps, one render), voxelisation of one 128x128 view, and env creation again after every env was
+closed and freed (`tasks.make` keeps the render context, so a trainer's env and then an evaluation's do not
+each start the renderer). Targets (issue 2): observe
 step within 1.5x of the yardstick step; voxelisation under 5 ms.
 
     python benchmarks/bench_env.py [--task open_drawer] [--repeats 20]
@@ -12,6 +14,7 @@ step within 1.5x of the yardstick step; voxelisation under 5 ms.
 from __future__ import annotations
 
 import argparse
+import gc
 import math
 import statistics
 import time
@@ -88,6 +91,13 @@ def main() -> None:
         print(f"{name:26s} {ours:10.4f} {ref:10.4f} {ours / ref:7.2f}  {what}")
     env.close()
     yard.close()
+    del env, yard, base, obs
+    gc.collect()
+    t0 = time.perf_counter()
+    tasks.make(args.task, render_backend="cpu").close()
+    remake = time.perf_counter() - t0
+    print(f"{'env creation, all freed':26s} {remake:10.4f} {yard_make:10.4f} {remake / yard_make:7.2f}  "
+          "PickCube-v1 creation (cold); `tasks.make` holds the render context, so this stays warm")
 
 
 if __name__ == "__main__":

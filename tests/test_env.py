@@ -143,6 +143,27 @@ def test_unknown_task_and_camera_set_raise():
         tasks.make("press_switch", camera_set="left_shoulder", render_backend="none")
 
 
+def test_make_holds_the_render_context_and_the_next_env_renders_the_same():
+    # SAPIEN drops its render context with the last env that uses it (6.5 s to build again with lavapipe);
+    # tasks.make holds a render system per device, and an env made after every other was freed renders as before
+    import gc
+
+    import sapien
+
+    def first_image():
+        env = tasks.make("press_switch", render_backend="cpu")
+        obs, _ = env.reset(seed=3)
+        device = str(env.unwrapped._render_device)
+        env.close()
+        return obs["sensor_data"]["active"]["rgb"].clone(), device
+
+    before, device = first_image()
+    gc.collect()
+    assert isinstance(tasks._RENDER_SYSTEMS[device], sapien.render.RenderSystem)
+    after, _ = first_image()
+    assert before.float().std() > 0 and torch.equal(before, after)
+
+
 def test_fixed_camera_mode_skips_observe(make_env):
     env = make_env("press_switch", camera_set="front+wrist", render_backend="cpu")
     obs, _ = env.reset(seed=0)

@@ -3,6 +3,8 @@
 from __future__ import annotations
 
 import gymnasium as gym
+import sapien
+from mani_skill.render.utils import can_render
 from mani_skill.utils.registration import REGISTERED_ENVS
 
 from ota_skill.registration import ENV_IDS, withdraw_placeholders
@@ -29,6 +31,19 @@ def env_class(task: str) -> type:
     return REGISTERED_ENVS[env_id(task)].cls
 
 
+_RENDER_SYSTEMS: dict[str, object] = {}
+"""One SAPIEN render system per render device, held for the life of the process (see `make`)."""
+
+
 def make(task: str, **kwargs) -> gym.Env:
-    """``gymnasium.make`` for a task name or id, with a clear error for an unknown task."""
-    return gym.make(env_id(task), **kwargs)
+    """``gymnasium.make`` for a task name or id, with a clear error for an unknown task.
+
+    The first env of a process also keeps a render system of its device alive: SAPIEN tears its render
+    context down with the last env that uses it, and the next env then builds it again (6.5 s with lavapipe
+    on 2 cores, against 0.2 s while one is held), which a trainer followed by an evaluation would pay per run.
+    """
+    env = gym.make(env_id(task), **kwargs)
+    device = env.unwrapped._render_device
+    if str(device) not in _RENDER_SYSTEMS and can_render(device):
+        _RENDER_SYSTEMS[str(device)] = sapien.render.RenderSystem(device)
+    return env
