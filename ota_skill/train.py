@@ -49,11 +49,13 @@ from ota_skill.agents import augment, losses
 from ota_skill.agents.methods import MethodConfig, load_method
 from ota_skill.agents.online import OnlineRunner
 from ota_skill.agents.replay import PrioritizedReplayBuffer
+from ota_skill.agents.discretise import discrete_euler_to_quaternion
 from ota_skill.agents.stack import Stack, TrainedPolicy
 from ota_skill.demos.collection import collect
 from ota_skill.demos.storage import DEFAULT_ROOT, DemoStore, task_version
 from ota_skill.files import atomic_path, atomic_write_text
 from ota_skill.profiles import PROFILES, Profile, get_profile
+from ota_skill.sim.executor import rotation_error
 from ota_skill.versions import training_version
 
 
@@ -390,11 +392,19 @@ def load_policy(run_dir: str | Path, device: str | None = None) -> TrainedPolicy
 
 # -- demo-action accuracy ----------------------------------------------------------------------------
 @torch.no_grad()
+def rotation_error_deg(bins: torch.Tensor, label_bins: torch.Tensor, resolution_deg: float) -> torch.Tensor:
+    """Angle (deg) between the rotations of two sets of Euler bins (N, 3): 0 when equal (to ~0.005 deg: the bins'
+    quaternions are float32), 180 at most."""
+    q, r = (discrete_euler_to_quaternion(b, resolution_deg).double() for b in (bins, label_bins))
+    return torch.rad2deg(rotation_error(q, r))
+
+
 def keyframe_accuracy(policy: TrainedPolicy, task: str, seeds: list[int], root=DEFAULT_ROOT) -> dict[str, float]:
     """How often the greedy layers reproduce the keyframe actions of demos `seeds` (raw transitions, no jitter).
 
     NBP: its input is the post-NBV keyframe view cropped around the true target's depth-0 voxel; scored are
-    the position voxel (exact and within one voxel per axis), each rotation bin, all three, and the gripper.
+    the position voxel (exact and within one voxel per axis), each rotation bin, all three, the mean angle
+    between the chosen and the keyframe rotation (`nbp/rotation_error_deg`), and the gripper.
     Depth 0: the ROI voxel (exact / within one) and, with viewpoint heads, the viewpoint bins. Each score is
     also given apart for the final waypoint (`<layer>/final/<score>`, the rewarded transition) and the
     others (`<layer>/other/<score>`, reached by value only through bootstrapping), with their counts
@@ -425,6 +435,8 @@ def keyframe_accuracy(policy: TrainedPolicy, task: str, seeds: list[int], root=D
                 hits.setdefault(f"{n}/{head}", []).append(bins[:, k] == label_bins[:, k])
             if n == stack.nbp.layer_config.name:
                 hits.setdefault(f"{n}/rotation", []).append((bins[:, :3] == label_bins[:, :3]).all(-1))
+                hits.setdefault(f"{n}/rotation_error_deg", []).append(
+                    rotation_error_deg(bins[:, :3], label_bins[:, :3], stack.nbp.config.rotation_resolution_deg))
     if env is not None:
         env.close()
     final = torch.cat(finals)

@@ -160,6 +160,25 @@ def test_policy_drives_the_env(ours_run, make_env):
     assert "success" in info and policy.roi.shape == (1, 3)
 
 
+def test_rotation_error_known_answers():
+    from ota_skill.train import rotation_error_deg
+    a = torch.tensor([[0, 36, 0], [0, 36, 0], [0, 36, 0], [10, 18, 0]])
+    b = torch.tensor([[0, 36, 0], [0, 36, 1], [0, 36, 36], [10, 18, 0]])
+    assert torch.allclose(rotation_error_deg(a, b, 5.0), torch.tensor([0.0, 5.0, 180.0, 0.0], dtype=torch.float64),
+                          atol=0.01)  # the bins' quaternions are float32
+
+
+def test_keyframe_accuracy_scores_every_layer_and_waypoint_group(ours_run):
+    from ota_skill.train import keyframe_accuracy
+    out = keyframe_accuracy(load_policy(ours_run), TASK, [0, 1])
+    assert out["transitions"] == out["transitions/final"] + out["transitions/other"] > 0
+    for key in ("nbv/voxel_within_1", "nbp/voxel_within_1", "nbp/rotation", "nbp/gripper",
+                "nbp/final/rotation", "nbp/other/voxel"):
+        assert 0.0 <= out[key] <= 1.0, key
+    assert 0.0 <= out["nbp/rotation_error_deg"] <= 180.0
+    assert out["nbp/rotation"] < 1.0 or out["nbp/rotation_error_deg"] < 0.01
+
+
 class Kill(Exception):
     """Stands in for a kill signal."""
 
