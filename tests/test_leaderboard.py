@@ -543,11 +543,29 @@ def test_readme_tables_are_rebuilt_from_their_files_and_a_stale_cell_is_caught(t
     copy = tmp_path / "README.md"
     copy.write_text(README.read_text().replace("| Random (active) | 0.00 |", "| Random (active) | 0.50 |"))
     assert readme.check_readme(copy, root) == ["outcomes"]
-    assert readme.write_readme(copy, root) == ["outcomes", "levers", "measurements", "vor"]
+    assert readme.write_readme(copy, root) == ["outcomes", "levers", "updates", "measurements", "vor"]
     assert readme.check_readme(copy, root) == [] and copy.read_text() == README.read_text()
     copy.write_text("<!-- table: nope -->\n| a |\n<!-- end table -->\n")
     with pytest.raises(ValueError, match="unknown generated tables"):
         readme.check_readme(copy, root)
+
+
+def test_updates_table_reads_the_plain_curves_only_and_averages_them(tmp_path):
+    import json
+
+    from ota_skill.leaderboard import readme
+
+    def point(updates, sr, ef=0.0):
+        return {"updates": updates, "eval/sr": sr, "eval/ef": ef, "nbp/final/voxel_within_1": 0.5,
+                "nbp/other/voxel_within_1": 0.25}
+
+    (tmp_path / "press_switch__ours__quick-400.curve.json").write_text(json.dumps([point(200, 0.2), point(400, 0.6)]))
+    (tmp_path / "open_drawer__ours__quick-400.curve.json").write_text(json.dumps([point(200, 0.0), point(400, 0.1, 0.5)]))
+    (tmp_path / "open_drawer__ours__quick-400-tau0.05.curve.json").write_text(json.dumps([point(200, 1.0)]))
+    lines = readme.updates_table(tmp_path).splitlines()
+    assert lines[0].startswith("| task | method | SR at 200 | SR at 400 | EF at the last |") and len(lines) == 5
+    assert lines[2] == "| open_drawer | Ours (active) | 0.00 | 0.10 | 0.50 | 0.50 / 0.25 |"
+    assert lines[4] == "| mean of 2 |  | 0.10 | 0.35 | 0.25 |  |"
 
 
 def test_rounding_is_half_up_from_the_decimal_form_and_the_worst_camera_rule():

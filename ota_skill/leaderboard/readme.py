@@ -5,6 +5,7 @@ names its source file and its builder. ``--readme`` rewrites the tables in place
 where a committed table differs from what its file gives. Numbers are rounded half up from their decimal
 form (0.075 -> 0.08), as a reader would.
 """
+import json
 import re
 from collections.abc import Callable
 from decimal import ROUND_HALF_UP, Decimal
@@ -80,6 +81,36 @@ def vor_table(csv: Path) -> str:
     return markdown_table(pd.DataFrame(rows))
 
 
+CURVE_NAME = re.compile(r"^(?P<task>[a-z_]+)__(?P<method>[a-z_0-9]+)__quick-(?P<updates>\d+)\.curve\.json$")
+"""A learning curve at quick's settings with only the update count changed (`benchmarks/learning_curve.py` without
+``--set``)."""
+
+
+def updates_table(folder: Path) -> str:
+    """Success against updates at quick's settings, one row per task and method, from the plain learning curves in
+    `folder` (`benchmarks/learning_curve.py --updates N --every K --episodes 10`), with the last check's
+    execution-failure share and NBP accuracy; a last row gives the mean over the rows."""
+    rows = []
+    for path in sorted(folder.glob("*.curve.json")):
+        if not (m := CURVE_NAME.match(path.name)):
+            continue
+        curve = json.loads(path.read_text())
+        last = curve[-1]
+        rows.append({"task": m["task"], "method": paper_name.get(m["method"], m["method"]),
+                     **{f"SR at {c['updates']}": c["eval/sr"] for c in curve},
+                     "EF at the last": last["eval/ef"],
+                     "NBP within one voxel at the last: final / others": (
+                         f"{_round(last['nbp/final/voxel_within_1'], 2)} / {_round(last['nbp/other/voxel_within_1'], 2)}")})
+    df = pd.DataFrame(rows)
+    numeric = [c for c in df.columns if c.startswith("SR at") or c == "EF at the last"]
+    mean = {"task": f"mean of {len(df)}", "method": "", **df[numeric].mean().to_dict(),
+            "NBP within one voxel at the last: final / others": ""}
+    df = pd.concat([df, pd.DataFrame([mean])], ignore_index=True)
+    for c in numeric:
+        df[c] = [_round(x, 2) for x in df[c]]
+    return markdown_table(df)
+
+
 def measurements_table(csv: Path) -> str:
     """What was measured on the 2-core machine, each with the command that measures it (`measurements.csv`)."""
     return markdown_table(pd.read_csv(csv, dtype=str, keep_default_na=False))
@@ -90,6 +121,7 @@ README_TABLES: dict[str, tuple[str, Callable[[Path], str]]] = {
     "levers": ("benchmarks/results/quick_levers.csv", levers_table),
     "vor": ("tasks/vor/vor.csv", vor_table),
     "measurements": ("benchmarks/results/measurements.csv", measurements_table),
+    "updates": ("benchmarks/results/curves", updates_table),
 }
 """Table name -> (its source file relative to the repository root, its builder)."""
 BLOCK = re.compile(r"(<!-- table: (\w+)[^\n]*-->\n)(.*?)(<!-- end table -->)", re.S)
