@@ -1,13 +1,13 @@
 """Held-out keyframe accuracy of a method's layers against updates, at the quick profile's scale.
 
-Run: python3 benchmarks/learning_curve.py [--task press_switch] [--method ours] [--updates 1000] [--every 250]
-     [--episodes 10]
+Run: python3 benchmarks/learning_curve.py [--task press_switch] [--method ours] [--seed 0] [--updates 1000]
+     [--every 250] [--episodes 10]
 Trains with the `quick` settings (width 8, batch 8, 4x learning rates, its replay and demo sampling) but `--updates`
 updates, and after every `--every` updates scores the greedy layers on the keyframe actions of
 held-out demo seeds (`train.keyframe_accuracy`, seeds 30-39 by default: the demos are 0-29; each score also
 for the final waypoint and the others apart, `<layer>/final/...` and `<layer>/other/...`, so a curve shows
 where value stops) and,
-with `--episodes N`, runs N episodes of the benchmark's evaluation protocol (its seed-0 env seeds):
+with `--episodes N`, runs N episodes of the benchmark's evaluation protocol (the env seeds of `--seed`):
 success rate, episode length and the execution-failure / timeout shares.
 Prints one JSON line per checkpoint and writes them to <run-dir>.curve.json. This is the
 measurement behind the README's "what quick learns"; on 2 CPU cores Ours on press_switch takes
@@ -34,6 +34,7 @@ def main() -> None:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("--task", default="press_switch")
     p.add_argument("--method", default="ours")
+    p.add_argument("--seed", type=int, default=0, help="training seed (default 0; the evaluation seeds follow it)")
     p.add_argument("--updates", type=int, default=1000)
     p.add_argument("--every", type=int, default=250, help="updates between accuracy checks")
     p.add_argument("--heldout", default="30-39", metavar="A-B", help="demo seeds to score")
@@ -56,7 +57,8 @@ def main() -> None:
     except json.JSONDecodeError as e:
         p.error(f"--set values must be JSON: {e}")
     quick = train.PROFILES["quick"]
-    name = "-".join([f"quick-{args.updates}", *(f"{k}{v}" for k, v in sets.items())])
+    seed_tag = [f"seed{args.seed}"] if args.seed else []
+    name = "-".join([f"quick-{args.updates}", *(f"{k}{v}" for k, v in sets.items()), *seed_tag])
     profile = replace(quick, name=name, overrides={**quick.overrides, "updates": args.updates, **values},
                       checkpoint_every=args.every)
     run_dir = Path(args.run_dir) / f"{args.task}__{args.method}__{name}"
@@ -68,12 +70,13 @@ def main() -> None:
         policy = train.load_policy(run_dir)
         acc = train.keyframe_accuracy(policy, args.task, list(range(lo, hi + 1)), args.demo_dir)
         if args.episodes:
-            summary = metrics.summarise(evaluate.evaluate(policy, args.task, 0, args.episodes))
+            summary = metrics.summarise(evaluate.evaluate(policy, args.task, args.seed, args.episodes))
             acc.update({f"eval/{k}": summary[k] for k in ("sr", "el", "ef", "to")})
         curve.append({"updates": counters["updates"], "wall_s": round(time.time() - began, 1), **acc})
         print(json.dumps(curve[-1]), flush=True)
 
-    train.train(args.task, args.method, 0, profile, run_dir, demo_root=args.demo_dir, progress=False, callback=score)
+    train.train(args.task, args.method, args.seed, profile, run_dir, demo_root=args.demo_dir, progress=False,
+                callback=score)
     atomic_write_text(run_dir.parent / f"{run_dir.name}.curve.json", json.dumps(curve, indent=1))
 
 

@@ -562,10 +562,12 @@ def test_updates_table_reads_the_plain_curves_only_and_averages_them(tmp_path):
     (tmp_path / "press_switch__ours__quick-400.curve.json").write_text(json.dumps([point(200, 0.2), point(400, 0.6)]))
     (tmp_path / "open_drawer__ours__quick-400.curve.json").write_text(json.dumps([point(200, 0.0), point(400, 0.1, 0.5)]))
     (tmp_path / "open_drawer__ours__quick-400-tau0.05.curve.json").write_text(json.dumps([point(200, 1.0)]))
+    (tmp_path / "press_switch__ours__quick-400-seed1.curve.json").write_text(json.dumps([point(200, 0.1), point(400, 0.2)]))
     lines = readme.updates_table(tmp_path).splitlines()
-    assert lines[0].startswith("| task | method | SR at 200 | SR at 400 | EF at the last |") and len(lines) == 5
-    assert lines[2] == "| open_drawer | Ours (active) | 0.00 | 0.10 | 0.50 | 0.50 / 0.25 |"
-    assert lines[4] == "| mean of 2 |  | 0.10 | 0.35 | 0.25 |  |"
+    assert lines[0].startswith("| task | method | seed | SR at 200 | SR at 400 | EF at the last |") and len(lines) == 6
+    assert "| open_drawer | Ours (active) | 0 | 0.00 | 0.10 | 0.50 | 0.50 / 0.25 |" in lines
+    assert "| press_switch | Ours (active) | 1 | 0.10 | 0.20 | 0.00 | 0.50 / 0.25 |" in lines
+    assert lines[-1] == "| mean of 3 |  |  | 0.10 | 0.30 | 0.17 |  |"
 
 
 def test_rounding_is_half_up_from_the_decimal_form_and_the_worst_camera_rule():

@@ -81,13 +81,14 @@ def vor_table(csv: Path) -> str:
     return markdown_table(pd.DataFrame(rows))
 
 
-CURVE_NAME = re.compile(r"^(?P<task>[a-z_]+)__(?P<method>[a-z_0-9]+)__quick-(?P<updates>\d+)\.curve\.json$")
-"""A learning curve at quick's settings with only the update count changed (`benchmarks/learning_curve.py` without
-``--set``)."""
+CURVE_NAME = re.compile(r"^(?P<task>[a-z_]+)__(?P<method>[a-z_0-9]+)__quick-(?P<updates>\d+)(-seed(?P<seed>\d+))?"
+                        r"\.curve\.json$")
+"""A learning curve at quick's settings with only the update count (and the seed) changed
+(`benchmarks/learning_curve.py` without ``--set``)."""
 
 
 def updates_table(folder: Path) -> str:
-    """Success against updates at quick's settings, one row per task and method, from the plain learning curves in
+    """Success against updates at quick's settings, one row per task, method and seed, from the plain learning curves in
     `folder` (`benchmarks/learning_curve.py --updates N --every K --episodes 10`), with the last check's
     execution-failure share and NBP accuracy; a last row gives the mean over the rows."""
     rows = []
@@ -96,14 +97,13 @@ def updates_table(folder: Path) -> str:
             continue
         curve = json.loads(path.read_text())
         last = curve[-1]
-        rows.append({"task": m["task"], "method": paper_name.get(m["method"], m["method"]),
+        nbp = " / ".join(_round(last[f"nbp/{part}/voxel_within_1"], 2) for part in ("final", "other"))
+        rows.append({"task": m["task"], "method": paper_name.get(m["method"], m["method"]), "seed": int(m["seed"] or 0),
                      **{f"SR at {c['updates']}": c["eval/sr"] for c in curve},
-                     "EF at the last": last["eval/ef"],
-                     "NBP within one voxel at the last: final / others": (
-                         f"{_round(last['nbp/final/voxel_within_1'], 2)} / {_round(last['nbp/other/voxel_within_1'], 2)}")})
+                     "EF at the last": last["eval/ef"], "NBP within one voxel at the last: final / others": nbp})
     df = pd.DataFrame(rows)
     numeric = [c for c in df.columns if c.startswith("SR at") or c == "EF at the last"]
-    mean = {"task": f"mean of {len(df)}", "method": "", **df[numeric].mean().to_dict(),
+    mean = {"task": f"mean of {len(df)}", "method": "", "seed": "", **df[numeric].mean().to_dict(),
             "NBP within one voxel at the last: final / others": ""}
     df = pd.concat([df, pd.DataFrame([mean])], ignore_index=True)
     for c in numeric:
