@@ -567,7 +567,7 @@ def test_updates_table_reads_the_plain_curves_only_and_averages_them(tmp_path):
     assert lines[0].startswith("| task | method | seed | SR at 200 | SR at 400 | EF at the last |") and len(lines) == 6
     assert "| open_drawer | Ours (active) | 0 | 0.00 | 0.10 | 0.50 | 0.50 / 0.25 |" in lines
     assert "| press_switch | Ours (active) | 1 | 0.10 | 0.20 | 0.00 | 0.50 / 0.25 |" in lines
-    assert lines[-1] == "| mean of 3 |  |  | 0.10 | 0.30 | 0.17 |  |"
+    assert lines[-1] == "| mean over 2 tasks |  |  | 0.08 | 0.25 | 0.25 |  |"  # press_switch: its two seeds averaged first
 
 
 def test_rounding_is_half_up_from_the_decimal_form_and_the_worst_camera_rule():

@@ -90,7 +90,8 @@ CURVE_NAME = re.compile(r"^(?P<task>[a-z_]+)__(?P<method>[a-z_0-9]+)__quick-(?P<
 def updates_table(folder: Path) -> str:
     """Success against updates at quick's settings, one row per task, method and seed, from the plain learning curves in
     `folder` (`benchmarks/learning_curve.py --updates N --every K --episodes 10`), with the last check's
-    execution-failure share and NBP accuracy; a last row gives the mean over the rows."""
+    execution-failure share and NBP accuracy; a last row gives the mean over the tasks (each task's seeds averaged
+    first)."""
     rows = []
     for path in sorted(folder.glob("*.curve.json")):
         if not (m := CURVE_NAME.match(path.name)):
@@ -101,9 +102,10 @@ def updates_table(folder: Path) -> str:
         rows.append({"task": m["task"], "method": paper_name.get(m["method"], m["method"]), "seed": int(m["seed"] or 0),
                      **{f"SR at {c['updates']}": c["eval/sr"] for c in curve},
                      "EF at the last": last["eval/ef"], "NBP within one voxel at the last: final / others": nbp})
-    df = pd.DataFrame(rows)
+    df = pd.DataFrame(rows).sort_values(["task", "method", "seed"], kind="stable", ignore_index=True)
     numeric = [c for c in df.columns if c.startswith("SR at") or c == "EF at the last"]
-    mean = {"task": f"mean of {len(df)}", "method": "", "seed": "", **df[numeric].mean().to_dict(),
+    per_task = df.groupby(["task", "method"])[numeric].mean()
+    mean = {"task": f"mean over {len(per_task)} tasks", "method": "", "seed": "", **per_task.mean().to_dict(),
             "NBP within one voxel at the last: final / others": ""}
     df = pd.concat([df, pd.DataFrame([mean])], ignore_index=True)
     for c in numeric:
