@@ -39,8 +39,9 @@ class Profile:
     """Envs stepped together in the trainer's online episodes and the evaluation (more than one needs the GPU
     simulation; every profile here keeps 1: the N > 1 paths have not run on a GPU yet)."""
     seconds_per_run: float = 6 * 3600
-    """What one benchmark run (train + evaluate one task and method) is planned to take (s): quick as measured
-    by the last grid (137 min for 64 runs on 2 Ray workers); paper a guess of 6 GPU-hours, never measured."""
+    """Grid wall time per benchmark run (train + evaluate one task and method; `bench` multiplies it by the runs
+    it plans) (s): quick from press_switch's 8 runs alone, 9.5 min on 2 Ray workers (71 s a run; the other tasks'
+    demos are longer, so rounded up); paper a guess of 6 GPU-hours, never measured."""
 
 
 PROFILES: dict[str, Profile] = {
@@ -51,7 +52,7 @@ PROFILES: dict[str, Profile] = {
     "quick": Profile("quick", dict(width=8, latent=4, batch_size=8, updates=200, replay_capacity=4096,
                                    replay_ratio=80, warmup=16, augment_every_n=3, occupancy_stride=4,
                                    occupancy_samples=32, n_step=10, l1_lambda=0.3),
-                     lr_scale=4.0, checkpoint_every=50, log_every=10, episodes=10, seeds=1, seconds_per_run=130),
+                     lr_scale=4.0, checkpoint_every=50, log_every=10, episodes=10, seeds=1, seconds_per_run=80),
     "paper": Profile("paper"),
 }
 """Training profiles by name (the CLI's `--profile`), smallest first."""
