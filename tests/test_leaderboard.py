@@ -563,11 +563,14 @@ def test_updates_table_reads_the_plain_curves_only_and_averages_them(tmp_path):
     (tmp_path / "open_drawer__ours__quick-400.curve.json").write_text(json.dumps([point(200, 0.0), point(400, 0.1, 0.5)]))
     (tmp_path / "open_drawer__ours__quick-400-tau0.05.curve.json").write_text(json.dumps([point(200, 1.0)]))
     (tmp_path / "press_switch__ours__quick-400-seed1.curve.json").write_text(json.dumps([point(200, 0.1), point(400, 0.2)]))
+    (tmp_path / "open_drawer__c2f_front__quick-400.curve.json").write_text(json.dumps([point(400, 0.3)]))
     lines = readme.updates_table(tmp_path).splitlines()
-    assert lines[0].startswith("| task | method | seed | SR at 200 | SR at 400 | EF at the last |") and len(lines) == 6
+    assert lines[0].startswith("| task | method | seed | SR at 200 | SR at 400 | EF at the last |") and len(lines) == 8
+    assert "| open_drawer | C2F (front) | 0 |  | 0.30 | 0.00 | 0.50 / 0.25 |" in lines
+    assert "| mean over 1 task | C2F (front) |  |  | 0.30 | 0.00 |  |" in lines
     assert "| open_drawer | Ours (active) | 0 | 0.00 | 0.10 | 0.50 | 0.50 / 0.25 |" in lines
     assert "| press_switch | Ours (active) | 1 | 0.10 | 0.20 | 0.00 | 0.50 / 0.25 |" in lines
-    assert lines[-1] == "| mean over 2 tasks |  |  | 0.08 | 0.25 | 0.25 |  |"  # press_switch: its two seeds averaged first
+    assert lines[-1] == "| mean over 2 tasks | Ours (active) |  | 0.08 | 0.25 | 0.25 |  |"  # a task's seeds averaged first
 
 
 def test_rounding_is_half_up_from_the_decimal_form_and_the_worst_camera_rule():

@@ -90,7 +90,7 @@ CURVE_NAME = re.compile(r"^(?P<task>[a-z_]+)__(?P<method>[a-z_0-9]+)__quick-(?P<
 def updates_table(folder: Path) -> str:
     """Success against updates at quick's settings, one row per task, method and seed, from the plain learning curves in
     `folder` (`benchmarks/learning_curve.py --updates N --every K --episodes 10`), with the last check's
-    execution-failure share and NBP accuracy; a last row gives the mean over the tasks (each task's seeds averaged
+    execution-failure share and NBP accuracy; last, per method, the mean over its tasks (each task's seeds averaged
     first)."""
     rows = []
     for path in sorted(folder.glob("*.curve.json")):
@@ -103,13 +103,16 @@ def updates_table(folder: Path) -> str:
                      **{f"SR at {c['updates']}": c["eval/sr"] for c in curve},
                      "EF at the last": last["eval/ef"], "NBP within one voxel at the last: final / others": nbp})
     df = pd.DataFrame(rows).sort_values(["task", "method", "seed"], kind="stable", ignore_index=True)
-    numeric = [c for c in df.columns if c.startswith("SR at") or c == "EF at the last"]
-    per_task = df.groupby(["task", "method"])[numeric].mean()
-    mean = {"task": f"mean over {len(per_task)} tasks", "method": "", "seed": "", **per_task.mean().to_dict(),
-            "NBP within one voxel at the last: final / others": ""}
-    df = pd.concat([df, pd.DataFrame([mean])], ignore_index=True)
+    checks = sorted((c for c in df.columns if c.startswith("SR at")), key=lambda c: int(c.split()[-1]))
+    df = df[["task", "method", "seed", *checks, "EF at the last", "NBP within one voxel at the last: final / others"]]
+    numeric = [*checks, "EF at the last"]
+    per_task = df.groupby(["method", "task"], sort=False)[numeric].mean()
+    means = [{"task": f"mean over {len(tasks)} task{'s' * (len(tasks) != 1)}", "method": method, "seed": "",
+              **tasks.mean().to_dict(), "NBP within one voxel at the last: final / others": ""}
+             for method, tasks in per_task.groupby(level="method", sort=False)]
+    df = pd.concat([df, pd.DataFrame(means)], ignore_index=True)
     for c in numeric:
-        df[c] = [_round(x, 2) for x in df[c]]
+        df[c] = [_round(x, 2) if pd.notna(x) else "" for x in df[c]]  # "": a curve without that check
     return markdown_table(df)
 
 
