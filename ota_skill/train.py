@@ -46,10 +46,10 @@ from safetensors.torch import load_file, save_file
 
 from ota_skill import tasks
 from ota_skill.agents import augment, losses
+from ota_skill.agents.discretise import discrete_euler_to_quaternion
 from ota_skill.agents.methods import MethodConfig, load_method
 from ota_skill.agents.online import OnlineRunner
 from ota_skill.agents.replay import PrioritizedReplayBuffer
-from ota_skill.agents.discretise import discrete_euler_to_quaternion
 from ota_skill.agents.stack import Stack, TrainedPolicy
 from ota_skill.demos.collection import collect
 from ota_skill.demos.storage import DEFAULT_ROOT, DemoStore, task_version
@@ -391,7 +391,6 @@ def load_policy(run_dir: str | Path, device: str | None = None) -> TrainedPolicy
 
 
 # -- demo-action accuracy ----------------------------------------------------------------------------
-@torch.no_grad()
 def rotation_error_deg(bins: torch.Tensor, label_bins: torch.Tensor, resolution_deg: float) -> torch.Tensor:
     """Angle (deg) between the rotations of two sets of Euler bins (N, 3): 0 when equal (to ~0.005 deg: the bins'
     quaternions are float32), 180 at most."""
@@ -399,6 +398,7 @@ def rotation_error_deg(bins: torch.Tensor, label_bins: torch.Tensor, resolution_
     return torch.rad2deg(rotation_error(q, r))
 
 
+@torch.no_grad()
 def keyframe_accuracy(policy: TrainedPolicy, task: str, seeds: list[int], root=DEFAULT_ROOT) -> dict[str, float]:
     """How often the greedy layers reproduce the keyframe actions of demos `seeds` (raw transitions, no jitter).
 

@@ -87,6 +87,10 @@ CURVE_NAME = re.compile(r"^(?P<task>[a-z_]+)__(?P<method>[a-z_0-9]+)__quick-(?P<
 (`benchmarks/learning_curve.py` without ``--set``)."""
 
 
+NBP_AT_LAST = "NBP within one voxel at the last: final / others"
+"""The updates table's column of the last check's NBP position accuracy."""
+
+
 def updates_table(folder: Path) -> str:
     """Success against updates at quick's settings, one row per task, method and seed, from the plain learning curves in
     `folder` (`benchmarks/learning_curve.py --updates N --every K --episodes 10`), with the last check's
@@ -101,14 +105,14 @@ def updates_table(folder: Path) -> str:
         nbp = " / ".join(_round(last[f"nbp/{part}/voxel_within_1"], 2) for part in ("final", "other"))
         rows.append({"task": m["task"], "method": paper_name.get(m["method"], m["method"]), "seed": int(m["seed"] or 0),
                      **{f"SR at {c['updates']}": c["eval/sr"] for c in curve},
-                     "EF at the last": last["eval/ef"], "NBP within one voxel at the last: final / others": nbp})
+                     "EF at the last": last["eval/ef"], NBP_AT_LAST: nbp})
     df = pd.DataFrame(rows).sort_values(["task", "method", "seed"], kind="stable", ignore_index=True)
     checks = sorted((c for c in df.columns if c.startswith("SR at")), key=lambda c: int(c.split()[-1]))
-    df = df[["task", "method", "seed", *checks, "EF at the last", "NBP within one voxel at the last: final / others"]]
+    df = df[["task", "method", "seed", *checks, "EF at the last", NBP_AT_LAST]]
     numeric = [*checks, "EF at the last"]
     per_task = df.groupby(["method", "task"], sort=False)[numeric].mean()
     means = [{"task": f"mean over {len(tasks)} task{'s' * (len(tasks) != 1)}", "method": method, "seed": "",
-              **tasks.mean().to_dict(), "NBP within one voxel at the last: final / others": ""}
+              **tasks.mean().to_dict(), NBP_AT_LAST: ""}
              for method, tasks in per_task.groupby(level="method", sort=False)]
     df = pd.concat([df, pd.DataFrame(means)], ignore_index=True)
     for c in numeric:
