@@ -74,6 +74,27 @@ def test_result_row_matches_schema_and_round_trips(tmp_path):
     assert back.loc[0, "sr"] == 0.5 and back.loc[0, "seed"] == 0 and not back.loc[0, "submission"]
 
 
+def test_git_commit_is_dirty_only_for_changes_to_the_package(tmp_path):
+    from ota_skill.leaderboard.rows import git_commit
+    repo, package = tmp_path / "repo", tmp_path / "repo" / "ota_skill"
+    (repo / "leaderboard").mkdir(parents=True)
+    package.mkdir()
+    (package / "code.py").write_text("x = 1\n")
+    (repo / "leaderboard" / "results.csv").write_text("a\n")
+    git = lambda *cmd: subprocess.run(["git", "-c", "user.name=t", "-c", "user.email=t@t", *cmd], cwd=repo,
+                                      check=True, capture_output=True)
+    git("init", "-q")
+    git("add", ".")
+    git("commit", "-qm", "init")
+    head = subprocess.run(["git", "rev-parse", "HEAD"], cwd=repo, capture_output=True, text=True).stdout.strip()
+    assert git_commit(package) == head
+    (repo / "leaderboard" / "results.csv").write_text("a\nb\n")  # a bench writing its results as it runs
+    assert git_commit(package) == head
+    (package / "code.py").write_text("x = 2\n")
+    assert git_commit(package) == head + "+dirty"
+    assert git_commit(tmp_path) == "unknown"  # not the top of a checkout's package
+
+
 @pytest.mark.parametrize("edit, message", [
     (lambda df: df.drop(columns="device"), r"missing column\(s\) \['device'\]"),
     (lambda df: df.assign(extra="x"), r"unknown column\(s\) \['extra'\]"),

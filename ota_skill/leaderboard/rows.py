@@ -15,20 +15,28 @@ PACKAGE_DIR = Path(__file__).resolve().parents[1]
 
 @functools.cache
 def _git_commit() -> str:
-    """HEAD of the checkout this package runs from, `+dirty` when tracked files differ from it, or `unknown`.
+    """`git_commit` of the checkout this process loaded, read once, when the first row is stamped.
 
-    Read once per process, when the first row is stamped, so a commit made while a long bench runs
-    does not relabel rows produced by the code that was loaded. An installed wheel is no checkout,
-    also when its environment lies inside some other git repository: `unknown` (`code_version` still
-    says which code ran).
+    So a commit made while a long bench runs does not relabel rows produced by the code that was loaded.
+    """
+    return git_commit(PACKAGE_DIR)
+
+
+def git_commit(package_dir: Path) -> str:
+    """HEAD of the checkout holding `package_dir`, `+dirty` when tracked files inside it differ, or `unknown`.
+
+    Only the package counts: the results a bench writes while it runs (`leaderboard/`, `benchmarks/results/`)
+    are tracked files too, and do not make the code that produced them uncommitted. An installed wheel is no
+    checkout, also when its environment lies inside some other git repository: `unknown` (`code_version`
+    still says which code ran).
     """
     try:
-        top, head, status = (subprocess.run(["git", *cmd], cwd=PACKAGE_DIR, capture_output=True, text=True, timeout=10)
+        top, head, status = (subprocess.run(["git", *cmd], cwd=package_dir, capture_output=True, text=True, timeout=10)
                              for cmd in (["rev-parse", "--show-toplevel"], ["rev-parse", "HEAD"],
-                                         ["status", "--porcelain", "--untracked-files=no"]))
+                                         ["status", "--porcelain", "--untracked-files=no", "--", "."]))
     except (OSError, subprocess.TimeoutExpired):
         return "unknown"
-    if head.returncode != 0 or top.returncode != 0 or Path(top.stdout.strip()).resolve() != PACKAGE_DIR.parent:
+    if head.returncode != 0 or top.returncode != 0 or Path(top.stdout.strip()).resolve() != package_dir.parent:
         return "unknown"
     return head.stdout.strip() + ("+dirty" if status.stdout.strip() else "")
 
