@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+from dataclasses import replace
 
 import numpy as np
 import pytest
@@ -21,7 +22,7 @@ from ota_skill.agents.discretise import (
 from ota_skill.agents.nbp import NBPAgent, NBPConfig
 from ota_skill.agents.nbv import NBVAgent, NBVConfig
 from ota_skill.agents.network import QAttentionNet
-from ota_skill.agents.qattention import TASK_REWARD, QAttentionConfig, QAttentionLayer, aligned_inputs
+from ota_skill.agents.qattention import DEMO, TASK_REWARD, QAttentionConfig, QAttentionLayer, aligned_inputs
 from ota_skill.agents.replay import PrioritizedReplayBuffer, ReplayElement
 from ota_skill.sim.viewpoints import PAPER_GRID
 
@@ -195,6 +196,17 @@ def test_bellman_target_hand_made():
     assert torch.allclose(prio, torch.tensor([1.0, math.sqrt(2.75 / 6.125)]), atol=1e-6)
 
 
+def test_large_margin_hand_made():
+    q = torch.zeros(2, 2, 2, 2)
+    q[0, 1, 0, 1] = 1.0  # sample 0: the demo voxel leads by 1.0 > margin; sample 1: another voxel leads by 0.3
+    q[1, 0, 0, 0], q[1, 1, 1, 1] = 0.3, 0.0
+    heads = torch.tensor([[0.0, 2.0], [0.5, 0.0]])
+    index, bins = torch.tensor([[1, 0, 1], [1, 1, 1]]), torch.tensor([[1], [1]])
+    loss = losses.large_margin(q, heads, index, bins, (2,), margin=0.8)
+    # sample 0: max(1.0, 0 + 0.8) - 1.0 = 0, head max(2.0, 0.8) - 2.0 = 0; sample 1: 0.3 + 0.8 - 0, 0.5 + 0.8 - 0
+    assert torch.allclose(loss, torch.tensor([0.0, (1.1 + 1.3) / 2]))
+
+
 def elements() -> list[ReplayElement]:
     return [ReplayElement("x", (2,), np.float32), ReplayElement("k", (), np.int64)]
 
@@ -294,6 +306,21 @@ def _blob_batch(n: int, generator: torch.Generator) -> dict[str, torch.Tensor]:
             "nbp_head_bins": torch.tensor([[0, 36, 50, 1]]).repeat(n, 1), "nbp_aux_reward": torch.zeros(n),
             "nbp_next_voxels": voxels, "nbp_next_proprio": torch.zeros(n, 12),
             TASK_REWARD.name: torch.full((n,), 100.0), "terminal": torch.ones(n, dtype=torch.bool)}
+
+
+@pytest.mark.parametrize("demo", [0.0, 1.0])
+def test_large_margin_loss_reads_demo_rows_only(demo: float):
+    cfg = QAttentionConfig(name="nbp", head_bins=(72, 72, 72, 2), head_names=("rot_x", "rot_y", "rot_z", "gripper"),
+                           width=8, latent=4)
+    weights = {}
+    for margin_lambda in (0.0, 1.0):
+        torch.manual_seed(0)
+        layer = QAttentionLayer(replace(cfg, margin_lambda=margin_lambda), "cpu", training=True)
+        batch = layer_batch(layer, 4, torch.Generator().manual_seed(1))
+        layer.update({**batch, DEMO.name: torch.full((4,), demo)})
+        weights[margin_lambda] = [p.detach().clone() for p in layer.online.parameters()]
+    same = all(torch.equal(a, b) for a, b in zip(weights[0.0], weights[1.0]))
+    assert same == (demo == 0.0)
 
 
 def test_q_attention_layer_learns_to_localise_a_target_from_the_voxels():

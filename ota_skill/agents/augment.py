@@ -47,7 +47,7 @@ import numpy as np
 import torch
 
 from ota_skill.agents import rewards
-from ota_skill.agents.qattention import TASK_REWARD
+from ota_skill.agents.qattention import DEMO, TASK_REWARD
 from ota_skill.demos.record import STAGES, DemoEpisode, Frame
 from ota_skill.vision.occupancy import OccupancyConfig
 from ota_skill.vision.voxels import NBP_CROP_HALF_EXTENT
@@ -321,6 +321,7 @@ def demo_rows(stack, episode: DemoEpisode, plan: Sequence[DemoTransition],
             **stack.nbp.layer_config.keys.row(
                 voxels=nbp_voxels.half(), proprio=nbp_proprio, voxel_index=nbp_index, head_bins=nbp_bins,
                 aux_reward=nbp_aux, next_voxels=next_voxels.half(), next_proprio=next_proprio),
-            TASK_REWARD.name: torch.tensor([x.reward for x in plan], dtype=torch.float32)}
+            TASK_REWARD.name: torch.tensor([x.reward for x in plan], dtype=torch.float32),
+            DEMO.name: torch.ones(len(plan))}
     terminal = torch.tensor([x.terminal for x in plan])
     return {k: v.cpu() for k, v in rows.items()}, terminal, torch.zeros(t, dtype=torch.bool)

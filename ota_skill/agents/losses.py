@@ -7,6 +7,8 @@ argmax, averaged over the translation and the K heads; the target r + gamma (1 -
 clamped at 0 (1-step as released; m-step rows, `returns`, bootstrap with gamma^m); the TD error is the Huber loss of each chosen Q against that one target, averaged over the
 1 + K columns; an L1 penalty on every Q value is added; the loss is weighted by the PER importance
 weights; the priority is sqrt(mean Huber delta), normalised by its batch maximum.
+Not in the released code: DQfD's large-margin loss (`large_margin`) on the demo rows, added with weight
+`margin_lambda` (0, i.e. off, in every method and profile unless set).
 """
 
 from __future__ import annotations
@@ -97,6 +99,20 @@ def l1_q_regulariser(q_map: torch.Tensor, head_q: torch.Tensor, l1_lambda: float
     if head_q.shape[-1] > 0:
         reg = reg + head_q.abs().mean(-1)
     return l1_lambda * reg
+
+
+def large_margin(q_map: torch.Tensor, head_q: torch.Tensor, index: torch.Tensor, bins: torch.Tensor,
+                 head_bins: Sequence[int], margin: float) -> torch.Tensor:
+    """DQfD's supervised large-margin loss (N,): max_a [Q(a) + margin * (a != a_E)] - Q(a_E), averaged over 1 + K columns."""
+    s = q_map.shape[-1]
+    flat_q = q_map.flatten(1)
+    flat = (index[:, 0] * s + index[:, 1]) * s + index[:, 2]
+    columns = [(flat_q, flat)] + [(h, bins[:, k]) for k, h in enumerate(split_heads(head_q, head_bins))]
+    terms = []
+    for q, a in columns:
+        bonus = torch.full_like(q, margin).scatter(1, a[:, None], 0.0)
+        terms.append((q + bonus).amax(-1) - q.gather(1, a[:, None])[:, 0])
+    return torch.stack(terms, -1).mean(-1)
 
 
 def qattention_loss(delta: torch.Tensor, qreg: torch.Tensor, weights: torch.Tensor) -> torch.Tensor:

@@ -84,6 +84,12 @@ class MethodConfig:
     """Weight of the L1 penalty on Q values [-] (released 1.0)."""
     reward_scale: float
     """Factor on the stored task reward (success stored as 100) [-] (released 0.01)."""
+    nbv_margin_lambda: float
+    """Weight of DQfD's large-margin loss on the depth-0 layer's demo rows [-] (released 0: TD and L1 only)."""
+    nbp_margin_lambda: float
+    """Weight of DQfD's large-margin loss on the NBP layer's demo rows [-] (released 0: TD and L1 only)."""
+    margin: float
+    """Margin of the large-margin loss [Q units] (DQfD 0.8)."""
     width: int
     """U-Net conv kernels [channels] (paper 64)."""
     latent: int

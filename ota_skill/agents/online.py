@@ -10,7 +10,7 @@ from collections.abc import Iterator
 import torch
 
 from ota_skill.agents import augment, rewards
-from ota_skill.agents.qattention import TASK_REWARD
+from ota_skill.agents.qattention import DEMO, TASK_REWARD
 from ota_skill.agents.stack import Stack
 from ota_skill.sim.active_env import ActiveCameraEnv, reset_envs
 from ota_skill.sim.executor import is_invalid
@@ -79,6 +79,7 @@ class OnlineRunner:
         nbv_aux, nbp_aux = self.aux_rewards(obs_t, obs_v, obs_n, roi, info)
         success, terminated = info["success"].float().cpu(), terminated.cpu()
         pending = ({**{k: v.cpu() for k, v in rows.items()}, TASK_REWARD.name: augment.TERMINAL_REWARD * success,
+                    DEMO.name: torch.zeros_like(success),
                     **stack.nbv.layer_config.keys.row(aux_reward=nbv_aux.cpu()),
                     **stack.nbp.layer_config.keys.row(aux_reward=nbp_aux.cpu())})
         timeout = truncated & ~terminated

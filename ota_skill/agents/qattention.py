@@ -40,6 +40,8 @@ PROPRIO_QUAT = slice(6, 10)
 """Where the gripper quaternion sits in the proprio vector (aligned with the point cloud)."""
 TASK_REWARD = ReplayElement("reward", (), np.float32)
 """The shared task reward (success stored as 100), declared once for both layers."""
+DEMO = ReplayElement("demo", (), np.float32)
+"""1 on a demo transition, 0 on an online one: the rows the large-margin loss reads."""
 SHAPE_FIELDS = ("name", "head_bins", "width", "latent", "voxel_size", "dense_feats")
 """Config fields a checkpoint must match to load."""
 
@@ -104,6 +106,10 @@ class QAttentionConfig:
     """Weight of the L1 penalty on Q values."""
     reward_scale: float = 0.01
     """Factor on the stored task reward (100 on success -> 1)."""
+    margin_lambda: float = 0.0
+    """Weight of DQfD's large-margin loss on demo rows (0: the released loss, TD + L1 only)."""
+    margin: float = 0.8
+    """Margin of that loss (DQfD 0.8)."""
     explore_std: float = 1.0
     """Std (voxels) of the rounded Gaussian noise on the translation index when acting non-deterministically."""
 
@@ -189,6 +195,10 @@ class QAttentionLayer:
         delta = errors.mean(-1)
         qreg = losses.l1_q_regulariser(q_map, head_q, c.l1_lambda)
         loss = losses.qattention_loss(delta, qreg, weights)
+        if c.margin_lambda > 0:
+            demo = get(DEMO.name)
+            margin = losses.large_margin(q_map, head_q, index, bins, c.head_bins, c.margin)
+            loss = loss + c.margin_lambda * (margin * demo * weights).mean()
 
         self.optimizer.zero_grad(set_to_none=True)
         loss.backward()

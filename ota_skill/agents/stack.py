@@ -28,7 +28,7 @@ from ota_skill.agents.methods import MethodConfig
 from ota_skill.agents.nbp import NBPAgent, NBPConfig
 from ota_skill.agents.nbv import NBVAgent, NBVConfig
 from ota_skill.files import atomic_path
-from ota_skill.agents.qattention import TASK_REWARD, LayerAgent, QAttentionConfig, aligned_inputs
+from ota_skill.agents.qattention import DEMO, TASK_REWARD, LayerAgent, QAttentionConfig, aligned_inputs
 from ota_skill.agents.scene import ROIAgent, SceneAgent
 from ota_skill.agents.returns import RETURN_STEPS, n_step_rows
 from ota_skill.sim.active_env import ActiveCameraEnv, Phase
@@ -70,15 +70,17 @@ class Stack(Agent):
         base = QAttentionConfig(width=config.width, latent=config.latent, dense_feats=config.dense_feats,
                                 weight_decay=config.weight_decay, grad_clip=config.grad_clip, tau=config.tau,
                                 gamma=config.gamma, l1_lambda=config.l1_lambda, reward_scale=config.reward_scale,
-                                explore_std=config.explore_std)
+                                margin=config.margin, explore_std=config.explore_std)
+        nbv_layer = replace(base, lr=config.nbv_lr, margin_lambda=config.nbv_margin_lambda)
+        nbp_layer = replace(base, lr=config.nbp_lr, margin_lambda=config.nbp_margin_lambda)
         align = config.align and self.active
         self.nbv: SceneAgent
         if config.choose_view:
             self.nbv = NBVAgent(NBVConfig(scene_bounds=SCENE_BOUNDS, grid=config.viewpoint_grid, align=align,
-                                          layer=replace(base, lr=config.nbv_lr)))
+                                          layer=nbv_layer))
         else:
-            self.nbv = ROIAgent(SCENE_BOUNDS, self.grid.centre, replace(base, lr=config.nbv_lr))
-        self.nbp = NBPAgent(NBPConfig(align=align, centre=self.grid.centre, layer=replace(base, lr=config.nbp_lr)))
+            self.nbv = ROIAgent(SCENE_BOUNDS, self.grid.centre, nbv_layer)
+        self.nbp = NBPAgent(NBPConfig(align=align, centre=self.grid.centre, layer=nbp_layer))
         self.roi: torch.Tensor | None = None
         self.step_rows: dict[str, torch.Tensor] = {}
         self.priorities: torch.Tensor | None = None
@@ -177,7 +179,7 @@ class Stack(Agent):
     # -- learning -----------------------------------------------------------------------------------
     def replay_elements(self):
         """Declared replay fields of both layers plus the shared task reward and return length."""
-        return [*self.nbv.layer.replay_elements(), *self.nbp.layer.replay_elements(), TASK_REWARD, RETURN_STEPS]
+        return [*self.nbv.layer.replay_elements(), *self.nbp.layer.replay_elements(), TASK_REWARD, DEMO, RETURN_STEPS]
 
     def n_step_rows(self, rows: Mapping[str, torch.Tensor], terminal: torch.Tensor, timeout: torch.Tensor):
         """Rows of whole chains (a demo's, or one online episode) with the method's `n_step` returns."""
