@@ -34,6 +34,11 @@ LOSSES = ("td", "bc")
 """Training losses: `td` = double-DQN from prioritised replay; `bc` = supervised cross-entropy on demos."""
 
 
+LATER_FIELDS = {"nbv_margin_lambda": 0.0, "nbp_margin_lambda": 0.0, "margin": 0.8}
+"""Fields added after run configs were first stored (run directories, exported submissions), with the values
+that train as those runs did: a stored config without them reads as these."""
+
+
 @dataclass(frozen=True)
 class MethodConfig:
     """One method, fully resolved. Units in brackets; 'released' = the authors' config (docs/method.md)."""
@@ -160,7 +165,9 @@ class MethodConfig:
 
     @classmethod
     def from_dict(cls, values: dict) -> "MethodConfig":
-        """Build from a dict holding every field; unknown or missing keys are an error."""
+        """Build from a dict holding every field (a field of `LATER_FIELDS` may be absent: a config stored before
+        it existed); unknown or missing keys are an error."""
+        values = {**LATER_FIELDS, **values}
         names = {f.name for f in fields(cls)}
         unknown, missing = sorted(set(values) - names), sorted(names - set(values))
         if unknown or missing:
