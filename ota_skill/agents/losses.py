@@ -37,6 +37,11 @@ def argmax_voxel(q_map: torch.Tensor) -> torch.Tensor:
     return torch.stack([flat // (h * w), (flat // w) % h, flat % w], dim=-1)
 
 
+def flat_voxel(index: torch.Tensor, size: int) -> torch.Tensor:
+    """Flat index (N,) into a (size, size, size) map of voxel index (N, 3): the inverse of `argmax_voxel`'s unravel."""
+    return (index[:, 0] * size + index[:, 1]) * size + index[:, 2]
+
+
 def argmax_heads(head_q: torch.Tensor, head_bins: Sequence[int]) -> torch.Tensor:
     """Greedy bin (N, K) long of each head."""
     heads = split_heads(head_q, head_bins)
@@ -104,15 +109,10 @@ def l1_q_regulariser(q_map: torch.Tensor, head_q: torch.Tensor, l1_lambda: float
 def large_margin(q_map: torch.Tensor, head_q: torch.Tensor, index: torch.Tensor, bins: torch.Tensor,
                  head_bins: Sequence[int], margin: float) -> torch.Tensor:
     """DQfD's supervised large-margin loss (N,): max_a [Q(a) + margin * (a != a_E)] - Q(a_E), averaged over 1 + K columns."""
-    s = q_map.shape[-1]
-    flat_q = q_map.flatten(1)
-    flat = (index[:, 0] * s + index[:, 1]) * s + index[:, 2]
-    columns = [(flat_q, flat)] + [(h, bins[:, k]) for k, h in enumerate(split_heads(head_q, head_bins))]
-    terms = []
-    for q, a in columns:
-        bonus = torch.full_like(q, margin).scatter(1, a[:, None], 0.0)
-        terms.append((q + bonus).amax(-1) - q.gather(1, a[:, None])[:, 0])
-    return torch.stack(terms, -1).mean(-1)
+    columns = [(q_map.flatten(1), flat_voxel(index, q_map.shape[-1]))]
+    columns += [(h, bins[:, k]) for k, h in enumerate(split_heads(head_q, head_bins))]
+    best = torch.stack([(q + torch.full_like(q, margin).scatter(1, a[:, None], 0.0)).amax(-1) for q, a in columns], -1)
+    return (best - chosen_q(q_map, head_q, index, bins, head_bins)).mean(-1)
 
 
 def qattention_loss(delta: torch.Tensor, qreg: torch.Tensor, weights: torch.Tensor) -> torch.Tensor:

@@ -46,9 +46,7 @@ WORKSPACE_MARGIN = 1e-3
 def bc_loss(q_map: torch.Tensor, head_q: torch.Tensor, index: torch.Tensor, bins: torch.Tensor,
             head_bins: tuple[int, ...]) -> torch.Tensor:
     """Cross-entropy (N,) of the Q-map (as logits over all voxels) and each head, averaged over the 1 + K terms."""
-    s = q_map.shape[-1]
-    flat = (index[:, 0] * s + index[:, 1]) * s + index[:, 2]
-    terms = [F.cross_entropy(q_map.flatten(1), flat, reduction="none")]
+    terms = [F.cross_entropy(q_map.flatten(1), losses.flat_voxel(index, q_map.shape[-1]), reduction="none")]
     terms += [F.cross_entropy(h, bins[:, k], reduction="none") for k, h in enumerate(losses.split_heads(head_q, head_bins))]
     return torch.stack(terms, -1).mean(-1)
 
