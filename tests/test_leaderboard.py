@@ -564,7 +564,7 @@ def test_readme_tables_are_rebuilt_from_their_files_and_a_stale_cell_is_caught(t
     copy = tmp_path / "README.md"
     copy.write_text(README.read_text().replace("| Random (active) | 0.00 |", "| Random (active) | 0.50 |"))
     assert readme.check_readme(copy, root) == ["outcomes"]
-    assert readme.write_readme(copy, root) == ["outcomes", "levers", "updates", "measurements", "vor"]
+    assert readme.write_readme(copy, root) == ["outcomes", "levers", "updates", "seeds", "measurements", "vor"]
     assert readme.check_readme(copy, root) == [] and copy.read_text() == README.read_text()
     copy.write_text("<!-- table: nope -->\n| a |\n<!-- end table -->\n")
     with pytest.raises(ValueError, match="unknown generated tables"):
@@ -592,6 +592,30 @@ def test_updates_table_reads_the_plain_curves_only_and_averages_them(tmp_path):
     assert "| open_drawer | Ours (active) | 0 | 0.00 | 0.10 | 0.50 | 0.50 / 0.25 |" in lines
     assert "| press_switch | Ours (active) | 1 | 0.10 | 0.20 | 0.00 | 0.50 / 0.25 |" in lines
     assert lines[-1] == "| mean over 2 tasks | Ours (active) |  | 0.08 | 0.25 | 0.25 |  |"  # a task's seeds averaged first
+
+
+def test_seeds_table_puts_each_variant_on_one_row_with_a_column_per_seed(tmp_path):
+    import json
+
+    from ota_skill.leaderboard import readme
+
+    def curve(sr, ef=0.0, nbp=0.5):
+        return json.dumps([{"updates": 100, "eval/sr": 1.0, "eval/ef": 0.0, "nbp/voxel_within_1": 0.0},
+                           {"updates": 200, "eval/sr": sr, "eval/ef": ef, "nbp/voxel_within_1": nbp}])
+
+    (tmp_path / "press_switch__ours__quick-200.curve.json").write_text(curve(0.2))
+    (tmp_path / "press_switch__ours__quick-200-seed1.curve.json").write_text(curve(0.1, 0.4, 0.25))
+    (tmp_path / "press_switch__ours__quick-200-nbp_margin_lambda1.0-seed1.curve.json").write_text(curve(0.5))
+    (tmp_path / "open_drawer__bc_active__quick-200-seed1.curve.json").write_text(curve(0.3))
+    lines = readme.seeds_table(tmp_path).splitlines()
+    assert lines[0] == ("| task | method | variant | updates | SR seed 0 | SR seed 1 | mean SR | mean EF "
+                        "| mean NBP within one voxel |") and len(lines) == 5
+    assert lines[2] == "| open_drawer | BC (active) | quick | 200 |  | 0.3 | 0.30 | 0.00 | 0.50 |"
+    assert lines[3] == "| press_switch | Ours (active) | nbp_margin_lambda1.0 | 200 |  | 0.5 | 0.50 | 0.00 | 0.50 |"
+    assert lines[4] == "| press_switch | Ours (active) | quick | 200 | 0.2 | 0.1 | 0.15 | 0.20 | 0.38 |"  # the last check
+    (tmp_path / "notes.curve.json").write_text(curve(0.0))
+    with pytest.raises(ValueError, match="not a learning curve's name"):
+        readme.seeds_table(tmp_path)
 
 
 def test_rounding_is_half_up_from_the_decimal_form_and_the_worst_camera_rule():

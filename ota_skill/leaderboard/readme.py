@@ -120,6 +120,36 @@ def updates_table(folder: Path) -> str:
     return markdown_table(df)
 
 
+SEEDS_CURVE_NAME = re.compile(r"^(?P<task>[a-z_]+)__(?P<method>[a-z_0-9]+)__quick-(?P<updates>\d+)"
+                              r"(?P<sets>(-[a-z_]+[0-9.]+)*?)(-seed(?P<seed>\d+))?\.curve\.json$")
+"""A learning curve at quick's settings, its ``--set`` changes (``-nbp_margin_lambda1.0``) and seed in the name."""
+
+
+def seeds_table(folder: Path) -> str:
+    """SR at the last check per training seed of each (task, method, variant) in `folder`
+    (`benchmarks/learning_curve.py --seed K [--set ...]`), with the means over seeds of SR, EF and NBP position
+    within one voxel; a variant is quick's settings plus its ``--set`` changes."""
+    rows = []
+    for path in sorted(folder.glob("*.curve.json")):
+        if not (m := SEEDS_CURVE_NAME.match(path.name)):
+            raise ValueError(f"{path}: not a learning curve's name (<task>__<method>__quick-<updates>...)")
+        last = json.loads(path.read_text())[-1]
+        rows.append({"task": m["task"], "method": paper_name.get(m["method"], m["method"]),
+                     "variant": m["sets"].lstrip("-") or "quick", "updates": int(m["updates"]),
+                     "seed": int(m["seed"] or 0), "sr": last["eval/sr"], "ef": last["eval/ef"],
+                     "nbp": last["nbp/voxel_within_1"]})
+    df = pd.DataFrame(rows)
+    seeds = sorted(df.seed.unique())
+    out = []
+    for (task, method, variant, updates), g in df.groupby(["task", "method", "variant", "updates"], sort=True):
+        by_seed = dict(zip(g.seed, g.sr))
+        out.append({"task": task, "method": method, "variant": variant, "updates": updates,
+                    **{f"SR seed {s}": _round(by_seed[s], 1) if s in by_seed else "" for s in seeds},
+                    "mean SR": _round(g.sr.mean(), 2), "mean EF": _round(g.ef.mean(), 2),
+                    "mean NBP within one voxel": _round(g.nbp.mean(), 2)})
+    return markdown_table(pd.DataFrame(out))
+
+
 def measurements_table(csv: Path) -> str:
     """What was measured on the 2-core machine, each with the command that measures it (`measurements.csv`)."""
     return markdown_table(pd.read_csv(csv, dtype=str, keep_default_na=False))
@@ -131,6 +161,7 @@ README_TABLES: dict[str, tuple[str, Callable[[Path], str]]] = {
     "vor": ("tasks/vor/vor.csv", vor_table),
     "measurements": ("benchmarks/results/measurements.csv", measurements_table),
     "updates": ("benchmarks/results/curves", updates_table),
+    "seeds": ("benchmarks/results/seeds", seeds_table),
 }
 """Table name -> (its source file relative to the repository root, its builder)."""
 BLOCK = re.compile(r"(<!-- table: (\w+)[^\n]*-->\n)(.*?)(<!-- end table -->)", re.S)
