@@ -618,6 +618,18 @@ def test_seeds_table_puts_each_variant_on_one_row_with_a_column_per_seed(tmp_pat
         readme.seeds_table(tmp_path)
 
 
+def test_seed_grid_table_averages_each_task_over_its_seeds_then_the_tasks(tmp_path):
+    from ota_skill.leaderboard import readme
+    rows = [("ours", "press_switch", 0, 0.2, 0.0), ("ours", "press_switch", 1, 0.0, 0.2), ("ours", "open_drawer", 0, 0.5, 0.5),
+            ("ours", "open_drawer", 1, 0.3, 0.1), ("bc_active", "press_switch", 0, 0.8, 0.0),
+            ("bc_active", "open_drawer", 0, 0.0, 1.0), ("scripted_waypoints", "open_drawer", 0, 1.0, 0.0)]
+    pd.DataFrame(rows, columns=["method", "task", "seed", "sr", "ef"]).to_csv(tmp_path / "r.csv", index=False)
+    lines = readme.seed_grid_table(tmp_path / "r.csv").splitlines()
+    assert lines[0] == "| method | open_drawer | press_switch | mean | mean EF | seeds |" and len(lines) == 4
+    assert lines[2] == "| Ours (active) | 0.40 (0.3-0.5) | 0.10 (0.0-0.2) | 0.25 | 0.20 | 2 |"
+    assert lines[3] == "| BC (active) | 0.00 (0.0-0.0) | 0.80 (0.8-0.8) | 0.40 | 0.50 | 1 |"
+
+
 def test_rounding_is_half_up_from_the_decimal_form_and_the_worst_camera_rule():
     from ota_skill.leaderboard import readme
     from ota_skill.leaderboard.paper import read_paper_results

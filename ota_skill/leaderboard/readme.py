@@ -81,10 +81,10 @@ def vor_table(csv: Path) -> str:
     return markdown_table(pd.DataFrame(rows))
 
 
-CURVE_NAME = re.compile(r"^(?P<task>[a-z_]+)__(?P<method>[a-z_0-9]+)__quick-(?P<updates>\d+)(-seed(?P<seed>\d+))?"
-                        r"\.curve\.json$")
-"""A learning curve at quick's settings with only the update count (and the seed) changed
-(`benchmarks/learning_curve.py` without ``--set``)."""
+CURVE_NAME = re.compile(r"^(?P<task>[a-z_]+)__(?P<method>[a-z_0-9]+)__quick-(?P<updates>\d+)"
+                        r"(?P<sets>(-[a-z_]+[0-9.]+)*?)(-seed(?P<seed>\d+))?\.curve\.json$")
+"""A learning curve's file name (`benchmarks/learning_curve.py`): quick's settings with the update count, the
+``--set`` changes (``-nbp_margin_lambda1.0``; none in a plain curve) and the seed."""
 
 
 NBP_AT_LAST = "NBP within one voxel at the last: final / others"
@@ -98,7 +98,7 @@ def updates_table(folder: Path) -> str:
     first)."""
     rows = []
     for path in sorted(folder.glob("*.curve.json")):
-        if not (m := CURVE_NAME.match(path.name)):
+        if not (m := CURVE_NAME.match(path.name)) or m["sets"]:
             continue
         curve = json.loads(path.read_text())
         last = curve[-1]
@@ -120,18 +120,13 @@ def updates_table(folder: Path) -> str:
     return markdown_table(df)
 
 
-SEEDS_CURVE_NAME = re.compile(r"^(?P<task>[a-z_]+)__(?P<method>[a-z_0-9]+)__quick-(?P<updates>\d+)"
-                              r"(?P<sets>(-[a-z_]+[0-9.]+)*?)(-seed(?P<seed>\d+))?\.curve\.json$")
-"""A learning curve at quick's settings, its ``--set`` changes (``-nbp_margin_lambda1.0``) and seed in the name."""
-
-
 def seeds_table(folder: Path) -> str:
     """SR at the last check per training seed of each (task, method, variant) in `folder`
     (`benchmarks/learning_curve.py --seed K [--set ...]`), with the means over seeds of SR, EF and NBP position
     within one voxel; a variant is quick's settings plus its ``--set`` changes."""
     rows = []
     for path in sorted(folder.glob("*.curve.json")):
-        if not (m := SEEDS_CURVE_NAME.match(path.name)):
+        if not (m := CURVE_NAME.match(path.name)):
             raise ValueError(f"{path}: not a learning curve's name (<task>__<method>__quick-<updates>...)")
         last = json.loads(path.read_text())[-1]
         rows.append({"task": m["task"], "method": paper_name.get(m["method"], m["method"]),
@@ -150,6 +145,25 @@ def seeds_table(folder: Path) -> str:
     return markdown_table(pd.DataFrame(out))
 
 
+def seed_grid_table(csv: Path) -> str:
+    """Per method, SR per task as the mean over its training seeds with their range, then the mean over the
+    tasks and the seeds' count; lowest mean first, as the outcomes table (`bench --seeds K --results <csv>`)."""
+    df = pd.read_csv(csv)
+    df = df[df.method.isin(METHODS)]
+    tasks = sorted(df.task.unique())
+    rows = []
+    for method, g in df.groupby("method"):
+        by_task = g.groupby("task").sr
+        cells = {t: f"{_round(by_task.mean()[t], 2)} ({_round(by_task.min()[t], 1)}-{_round(by_task.max()[t], 1)})"
+                 for t in tasks}
+        rows.append({"method": paper_name[method], **cells, "mean": by_task.mean().mean(),
+                     "mean EF": g.groupby("task").ef.mean().mean(), "seeds": g.seed.nunique()})
+    out = pd.DataFrame(rows).sort_values("mean", kind="stable", ignore_index=True)
+    for c in ("mean", "mean EF"):
+        out[c] = [_round(x, 2) for x in out[c]]
+    return markdown_table(out)
+
+
 def measurements_table(csv: Path) -> str:
     """What was measured on the 2-core machine, each with the command that measures it (`measurements.csv`)."""
     return markdown_table(pd.read_csv(csv, dtype=str, keep_default_na=False))
@@ -162,6 +176,7 @@ README_TABLES: dict[str, tuple[str, Callable[[Path], str]]] = {
     "measurements": ("benchmarks/results/measurements.csv", measurements_table),
     "updates": ("benchmarks/results/curves", updates_table),
     "seeds": ("benchmarks/results/seeds", seeds_table),
+    "seed_grid": ("benchmarks/results/four_seeds.csv", seed_grid_table),
 }
 """Table name -> (its source file relative to the repository root, its builder)."""
 BLOCK = re.compile(r"(<!-- table: (\w+)[^\n]*-->\n)(.*?)(<!-- end table -->)", re.S)
