@@ -564,7 +564,7 @@ def test_readme_tables_are_rebuilt_from_their_files_and_a_stale_cell_is_caught(t
     copy = tmp_path / "README.md"
     copy.write_text(README.read_text().replace("| Random (active) | 0.00 |", "| Random (active) | 0.50 |"))
     assert readme.check_readme(copy, root) == ["outcomes"]
-    assert readme.write_readme(copy, root) == ["outcomes", "levers", "updates", "seeds", "measurements", "vor"]
+    assert readme.write_readme(copy, root) == ["outcomes", "levers", "updates", "seeds", "seed_grid", "measurements", "vor"]
     assert readme.check_readme(copy, root) == [] and copy.read_text() == README.read_text()
     copy.write_text("<!-- table: nope -->\n| a |\n<!-- end table -->\n")
     with pytest.raises(ValueError, match="unknown generated tables"):
@@ -628,6 +628,9 @@ def test_seed_grid_table_averages_each_task_over_its_seeds_then_the_tasks(tmp_pa
     assert lines[0] == "| method | open_drawer | press_switch | mean | mean EF | seeds |" and len(lines) == 4
     assert lines[2] == "| Ours (active) | 0.40 (0.3-0.5) | 0.10 (0.0-0.2) | 0.25 | 0.20 | 2 |"
     assert lines[3] == "| BC (active) | 0.00 (0.0-0.0) | 0.80 (0.8-0.8) | 0.40 | 0.50 | 1 |"
+    pd.DataFrame(rows[:-2], columns=["method", "task", "seed", "sr", "ef"]).to_csv(tmp_path / "r.csv", index=False)
+    with pytest.raises(ValueError, match=r"bc_active has no rows for \['open_drawer'\]"):
+        readme.seed_grid_table(tmp_path / "r.csv")
 
 
 def test_rounding_is_half_up_from_the_decimal_form_and_the_worst_camera_rule():

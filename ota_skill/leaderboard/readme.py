@@ -153,6 +153,8 @@ def seed_grid_table(csv: Path) -> str:
     tasks = sorted(df.task.unique())
     rows = []
     for method, g in df.groupby("method"):
+        if missing := sorted(set(tasks) - set(g.task)):
+            raise ValueError(f"{csv}: {method} has no rows for {missing}, so its mean over the tasks would mislead")
         by_task = g.groupby("task").sr
         cells = {t: f"{_round(by_task.mean()[t], 2)} ({_round(by_task.min()[t], 1)}-{_round(by_task.max()[t], 1)})"
                  for t in tasks}
