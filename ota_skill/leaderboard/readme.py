@@ -155,11 +155,10 @@ def seed_grid_table(csv: Path) -> str:
     for method, g in df.groupby("method"):
         if missing := sorted(set(tasks) - set(g.task)):
             raise ValueError(f"{csv}: {method} has no rows for {missing}, so its mean over the tasks would mislead")
-        by_task = g.groupby("task").sr
-        cells = {t: f"{_round(by_task.mean()[t], 2)} ({_round(by_task.min()[t], 1)}-{_round(by_task.max()[t], 1)})"
-                 for t in tasks}
-        rows.append({"method": paper_name[method], **cells, "mean": by_task.mean().mean(),
-                     "mean EF": g.groupby("task").ef.mean().mean(), "seeds": g.seed.nunique()})
+        by_task = g.groupby("task").agg(sr=("sr", "mean"), low=("sr", "min"), high=("sr", "max"), ef=("ef", "mean"))
+        cells = {t: f"{_round(r.sr, 2)} ({_round(r.low, 1)}-{_round(r.high, 1)})" for t, r in by_task.iterrows()}
+        rows.append({"method": paper_name[method], **cells, "mean": by_task.sr.mean(), "mean EF": by_task.ef.mean(),
+                     "seeds": g.seed.nunique()})
     out = pd.DataFrame(rows).sort_values("mean", kind="stable", ignore_index=True)
     for c in ("mean", "mean EF"):
         out[c] = [_round(x, 2) for x in out[c]]
