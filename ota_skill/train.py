@@ -53,6 +53,7 @@ from ota_skill.agents.replay import PrioritizedReplayBuffer
 from ota_skill.agents.stack import Stack, TrainedPolicy
 from ota_skill.demos.collection import collect
 from ota_skill.demos.storage import DEFAULT_ROOT, DemoStore, task_version
+from ota_skill.demos.views import DemoViews
 from ota_skill.files import atomic_path, atomic_write_text
 from ota_skill.profiles import PROFILES, Profile, get_profile
 from ota_skill.sim.executor import rotation_error
@@ -98,22 +99,28 @@ def augment_config(cfg: MethodConfig) -> augment.AugmentConfig:
                                  sweeps=cfg.active)
 
 
+def demo_store(task: str, root=DEFAULT_ROOT) -> DemoStore:
+    """The demo cache of a task at its current code version."""
+    return DemoStore(task, task_version(tasks.env_class(task)), root)
+
+
 def demo_episodes(task: str, count: int, root=DEFAULT_ROOT, first_seed: int = 0) -> list:
     """The successful demos among seeds first_seed .. first_seed + count - 1 (recorded when missing)."""
     if count == 0:
         return []
     collect(task, count, first_seed=first_seed, root=root, quiet=True)
-    store = DemoStore(task, task_version(tasks.env_class(task)), root)
+    store = demo_store(task, root)
     return [ep for s in range(first_seed, first_seed + count) if (ep := store.read(s)).success]
 
 
 def fill_demos(stack: Stack, replay: PrioritizedReplayBuffer, episodes: list, rng: np.random.Generator,
-               env=None) -> int:
-    """Add every demo's planned transitions (with the method's n-step returns) to the replay; returns how many."""
+               views: DemoViews | None = None) -> int:
+    """Add every demo's planned transitions (with the method's n-step returns) to the replay; returns how many.
+    A fixed-camera stack needs `views`, its cameras' pictures of the demo states."""
     added = 0
     for ep in episodes:
         plan = augment.plan_episode(ep, augment_config(stack.config), rng)
-        replay.add(*stack.n_step_rows(*augment.demo_rows(stack, ep, plan, env)))
+        replay.add(*stack.n_step_rows(*augment.demo_rows(stack, ep, plan, views)))
         added += len(plan)
     return added
 
@@ -239,15 +246,17 @@ class Trainer:
         self.env = self.online_env = self.runner = self.log = self.bar = None
         self.clock = time.time()
 
-    def fill(self, task: str, episodes: list, demo_rng: np.random.Generator) -> None:
-        """Open the envs (one re-renders the demos of fixed cameras and, at the profile's `num_envs` 1, runs the
-        online episodes; more envs get their own) and add the demo transitions."""
+    def fill(self, task: str, episodes: list, demo_rng: np.random.Generator, demo_root=DEFAULT_ROOT) -> None:
+        """Open the envs (one renders what fixed cameras see of the demos, cached beside them (`demos.views`),
+        and, at the profile's `num_envs` 1, runs the online episodes; more envs get their own) and add the demo
+        transitions."""
         n = self.prof.num_envs
         if (self.cfg.online and n == 1) or not self.cfg.active:
             self.env = make_env(task, self.cfg.camera_set)
         if self.cfg.online:
             self.online_env = self.env if n == 1 else make_env(task, self.cfg.camera_set, n)
-        self.counters.demo_transitions = fill_demos(self.stack, self.replay, episodes, demo_rng, self.env)
+        views = None if self.cfg.active else DemoViews(self.env, demo_store(task, demo_root).dir)
+        self.counters.demo_transitions = fill_demos(self.stack, self.replay, episodes, demo_rng, views)
 
     def restore(self) -> None:
         """Weights, optimisers, the torch and replay RNGs and the counters from the run's checkpoint."""
@@ -359,7 +368,7 @@ def train(task: str, method: str, seed: int = 0, profile: str | Profile = "quick
     demo_rng, replay_rng = (np.random.default_rng([seed, k]) for k in (1, 2))
     trainer = Trainer(cfg, prof, run_dir, replay_rng, device or default_device(), callback)
     try:
-        trainer.fill(task, demo_episodes(task, cfg.demos, demo_root), demo_rng)
+        trainer.fill(task, demo_episodes(task, cfg.demos, demo_root), demo_rng, demo_root)
         if restore:
             trainer.restore()
         log = MetricsLog(run_dir, trainer.counters.updates if restore else None,
@@ -413,6 +422,7 @@ def keyframe_accuracy(policy: TrainedPolicy, task: str, seeds: list[int], root=D
     stack = policy.stack
     cfg = replace(stack.config, augmentation=False, roi_jitter=0.0, aux_rewards=False)
     env = None if stack.active else make_env(task, cfg.camera_set)
+    views = None if env is None else DemoViews(env, demo_store(task, root).dir)
     hits: dict[str, list[torch.Tensor]] = {}
     finals: list[torch.Tensor] = []
     probe = copy.copy(stack)
@@ -421,7 +431,7 @@ def keyframe_accuracy(policy: TrainedPolicy, task: str, seeds: list[int], root=D
         if ep.seed not in seeds:
             continue
         plan = augment.plan_episode(ep, augment_config(cfg), np.random.default_rng(0))
-        rows, terminal, _ = augment.demo_rows(probe, ep, plan, env)
+        rows, terminal, _ = augment.demo_rows(probe, ep, plan, views)
         finals.append(terminal)
         for layer in (stack.nbv, stack.nbp):
             n, k = layer.layer_config.name, layer.layer_config.keys

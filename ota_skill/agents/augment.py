@@ -34,8 +34,8 @@ frame of a 1 deg sweep gives (their `demo_augmentation_every_n = 10`): `every_n 
 For fixed cameras (`sweeps=False`) a sweep frame shows the same scene as pre_j, so the starts are the
 frames pre_j (their chains hold the raw transitions) and the motion frames. With augmentation off, one
 chain from the first frame: the raw transitions T. `plan_transitions` only plans indices and labels
-(pure); `demo_rows` turns a plan into the replay rows of a `Stack`, re-rendering the stored states for
-fixed-camera methods.
+(pure); `demo_rows` turns a plan into the replay rows of a `Stack`, with the fixed cameras' pictures of the
+stored states for fixed-camera methods (`demos.views`, rendered once per demo frame and cached).
 """
 
 from __future__ import annotations
@@ -49,6 +49,7 @@ import torch
 from ota_skill.agents import rewards
 from ota_skill.agents.qattention import DEMO, TASK_REWARD
 from ota_skill.demos.record import STAGES, DemoEpisode, Frame
+from ota_skill.demos.views import DemoViews
 from ota_skill.vision.occupancy import OccupancyConfig
 from ota_skill.vision.voxels import NBP_CROP_HALF_EXTENT
 
@@ -235,25 +236,6 @@ def stored_obs(frames: Sequence[Frame]) -> dict:
             "extra": frame_extra(frames)}
 
 
-def rendered_obs(env, seed: int, frames: Sequence[Frame], cameras: Sequence[str]) -> dict:
-    """A raw observation (batch = frames) of an env's fixed cameras at the frames' stored states (num_envs = 1)."""
-    base = env.unwrapped
-    env.reset(seed=seed)
-    data = {c: {"rgb": [], "depth": []} for c in cameras}
-    param = {c: {"intrinsic_cv": [], "extrinsic_cv": []} for c in cameras}
-    for f in frames:
-        base.set_state(torch.as_tensor(f.state)[None].to(base.device))
-        obs = base.get_obs()
-        for c in cameras:
-            for k in data[c]:
-                data[c][k].append(obs["sensor_data"][c][k].cpu())
-            for k in param[c]:
-                param[c][k].append(obs["sensor_param"][c][k].cpu())
-    cat = lambda d: {c: {k: torch.cat(v) for k, v in parts.items()} for c, parts in d.items()}  # noqa: E731
-    return {"sensor_data": cat(data), "sensor_param": cat(param),
-            "extra": frame_extra(frames, base.grid.initial(1)[0])}
-
-
 def obs_logodds(obs: Mapping, cameras: Sequence[str], bounds: torch.Tensor, config: OccupancyConfig) -> torch.Tensor:
     """Log-odds grid (N, R, R, R) of the named cameras of a raw observation (summed over cameras)."""
     views = [(obs["sensor_data"][c]["depth"], obs["sensor_param"][c]["intrinsic_cv"],
@@ -268,11 +250,11 @@ def _take(inp: Mapping[str, torch.Tensor], index: torch.Tensor) -> dict[str, tor
 
 @torch.no_grad()
 def demo_rows(stack, episode: DemoEpisode, plan: Sequence[DemoTransition],
-              env=None) -> tuple[dict[str, torch.Tensor], torch.Tensor, torch.Tensor]:
+              views: DemoViews | None = None) -> tuple[dict[str, torch.Tensor], torch.Tensor, torch.Tensor]:
     """Replay rows (T, ...) of a `Stack` for a demo's planned transitions, with terminal and timeout (T,).
 
-    Active-camera stacks read the stored images; fixed-camera stacks need `env`, an env of their
-    camera set (num_envs = 1), to re-render the stored states.
+    Active-camera stacks read the stored images; fixed-camera stacks need `views` (`demos.views.DemoViews` on an
+    env of their camera set) for their cameras' pictures of the stored states.
     """
     cfg = stack.config
     frames = episode.frames
@@ -282,9 +264,10 @@ def demo_rows(stack, episode: DemoEpisode, plan: Sequence[DemoTransition],
     if sweeps:
         obs = stored_obs([frames[i] for i in needed])
     else:
-        if env is None:
-            raise ValueError(f"{cfg.name} sees fixed cameras: demo_rows needs an env to re-render the demo states")
-        obs = rendered_obs(env, episode.seed, [frames[i] for i in needed], stack.cameras)
+        if views is None:
+            raise ValueError(f"{cfg.name} sees fixed cameras: demo_rows needs views of the demo states (DemoViews)")
+        obs = {**views.observe(episode, needed, stack.cameras),
+               "extra": frame_extra([frames[i] for i in needed], views.initial_view)}
     pos = {f: k for k, f in enumerate(needed)}
 
     def col(attr: str) -> torch.Tensor:

@@ -29,8 +29,8 @@ from ota_skill.agents.network import QAttentionNet
 from ota_skill.agents.replay import ReplayElement
 from ota_skill.agents.returns import RETURN_STEPS
 from ota_skill.files import atomic_path
-from ota_skill.vision.alignment import align_points, align_pose
-from ota_skill.vision.voxels import VOXEL_CHANNELS, VOXEL_SIZE, voxelize
+from ota_skill.vision.alignment import align_pose
+from ota_skill.vision.voxels import VOXEL_CHANNELS, VOXEL_SIZE, aligned_voxelize
 
 PROPRIO_DIM = 12
 """Proprio entries: gripper_open, 2 finger joints, gripper xyz (3), wxyz quaternion (4), normalised (theta, phi)."""
@@ -312,7 +312,7 @@ def aligned_inputs(points: torch.Tensor, rgb: torch.Tensor, valid: torch.Tensor,
                    bounds: torch.Tensor, centre: torch.Tensor, phi: torch.Tensor,
                    size: int = VOXEL_SIZE) -> tuple[torch.Tensor, torch.Tensor]:
     """World points/proprio at camera azimuth phi (N,) -> aligned voxels (N, 10, S, S, S) and proprio (N, 12)."""
-    grid = voxelize(align_points(points, centre, phi), rgb, valid, bounds, size)
+    grid = aligned_voxelize(points, rgb, valid, bounds, centre, phi, size)
     pos, quat = align_pose(proprio[:, PROPRIO_POSITION], proprio[:, PROPRIO_QUAT], centre, phi)
     aligned = proprio.clone()
     aligned[:, PROPRIO_POSITION], aligned[:, PROPRIO_QUAT] = pos, normalise_quaternion(quat)

@@ -16,12 +16,16 @@ def wrap_angle(angle: torch.Tensor) -> torch.Tensor:
     return torch.remainder(angle + math.pi, 2 * math.pi) - math.pi
 
 
-def _rotate_z(points: torch.Tensor, centre: torch.Tensor, angle: torch.Tensor) -> torch.Tensor:
-    """Rotate (N, ..., 3) points by angle (N,) rad about the world z axis through centre (N, 3)."""
+def _rotate_z(points: torch.Tensor, centre: torch.Tensor, angle: torch.Tensor,
+              row: torch.Tensor | None = None) -> torch.Tensor:
+    """Rotate (N, ..., 3) points by angle (N,) rad about the world z axis through centre (N, 3); with `row` (M,),
+    flat points (M, 3), point m by angle[row[m]] about centre[row[m]]."""
+    c, s = torch.cos(angle), torch.sin(angle)
+    if row is not None:
+        c, s, centre = c[row], s[row], centre[row]
     n = points.shape[0]
     shape = (n,) + (1,) * (points.dim() - 2)
-    c = torch.cos(angle).reshape(shape).to(points.dtype)
-    s = torch.sin(angle).reshape(shape).to(points.dtype)
+    c, s = c.reshape(shape).to(points.dtype), s.reshape(shape).to(points.dtype)
     o = centre.reshape(shape + (3,)).to(points.dtype)
     d = points - o
     x = c * d[..., 0] - s * d[..., 1]
@@ -36,9 +40,11 @@ def _quat_z_mul(angle: torch.Tensor, quat: torch.Tensor) -> torch.Tensor:
     return torch.stack([c * w - s * z, c * x - s * y, c * y + s * x, c * z + s * w], dim=-1)
 
 
-def align_points(points: torch.Tensor, centre: torch.Tensor, phi: torch.Tensor) -> torch.Tensor:
-    """World points (N, ..., 3) -> aligned frame of a camera at azimuth phi (N,) rad around centre (N, 3)."""
-    return _rotate_z(points, centre, -phi)
+def align_points(points: torch.Tensor, centre: torch.Tensor, phi: torch.Tensor,
+                 row: torch.Tensor | None = None) -> torch.Tensor:
+    """World points (N, ..., 3) -> aligned frame of a camera at azimuth phi (N,) rad around centre (N, 3); with
+    `row` (M,), flat points (M, 3), point m in the frame of row[m]."""
+    return _rotate_z(points, centre, -phi, row)
 
 
 def unalign_points(points: torch.Tensor, centre: torch.Tensor, phi: torch.Tensor) -> torch.Tensor:

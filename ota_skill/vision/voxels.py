@@ -9,6 +9,8 @@ from __future__ import annotations
 
 import torch
 
+from ota_skill.vision.alignment import align_points, unalign_points
+
 VOXEL_SIZE = 16
 """Voxels per axis of both Q-attention layers (NBV and NBP)."""
 NBP_CROP_HALF_EXTENT = 0.15
@@ -82,15 +84,44 @@ def voxelize(
     """Voxel grid (N, 10, size, size, size) of (N, P, 3) points with 0-255 rgb (N, P, 3); drops invalid/outside ones."""
     n, p, _ = points.shape
     assert rgb.shape == (n, p, 3) and valid.shape == (n, p), "points, rgb and valid must agree on (N, P)"
+    row, col = valid.nonzero(as_tuple=True)
+    return voxelize_rows(row, points[row, col], rgb[row, col], expand_bounds(bounds, n, points.device), size)
+
+
+def aligned_voxelize(points: torch.Tensor, rgb: torch.Tensor, valid: torch.Tensor, bounds: torch.Tensor,
+                     centre: torch.Tensor, phi: torch.Tensor, size: int = VOXEL_SIZE) -> torch.Tensor:
+    """`voxelize` of world points (N, P, 3) seen in the frame aligned to camera azimuth phi (N,) about centre (N, 3)
+    (`alignment.align_points`), the bounds (N, 6) given in that frame.
+
+    Only the points within the bounds' circumscribed sphere (plus 1 mm) are aligned and voxelised: a rotation
+    keeps distances, so none outside it can fall inside the bounds, and the grid is what aligning every point
+    gives, bit for bit (an NBP crop keeps a few percent of a view's points).
+    """
+    n = points.shape[0]
+    b = expand_bounds(bounds, n, points.device)
+    middle, radius = (b[:, :3] + b[:, 3:]) / 2, (b[:, 3:] - b[:, :3]).norm(dim=-1) / 2 + 1e-3
+    near = ((points - unalign_points(middle, centre, phi)[:, None]).square().sum(-1) <= radius[:, None] ** 2) & valid
+    row, col = near.nonzero(as_tuple=True)
+    aligned = align_points(points[row, col], centre, phi, row)
+    return voxelize_rows(row, aligned, rgb[row, col], b, size)
+
+
+def voxelize_rows(row: torch.Tensor, points: torch.Tensor, rgb: torch.Tensor, bounds: torch.Tensor,
+                  size: int = VOXEL_SIZE) -> torch.Tensor:
+    """Voxel grids (N, 10, size, size, size) of a flat list of points (M, 3) with rgb (M, 3), each of grid row (M,)
+    (ascending); bounds (N, 6). Points outside their grid's bounds are dropped; only the kept ones are indexed and
+    summed, in their order, so a voxel's sums add the same values in the same order as `voxelize` over all."""
+    n = bounds.shape[0]
     pts = points.float()
-    keep = valid & in_bounds(pts, bounds)
-    flat = flat_voxel_index(point_to_voxel_index(pts, bounds, size), size)
-    values = torch.cat([pts, rgb.float() / 127.5 - 1.0, torch.ones_like(pts[..., :1])], dim=-1)
-    values = torch.where(keep[..., None], values, torch.zeros_like(values))
-    sums = torch.zeros(n * size**3, 7, device=pts.device).index_add_(0, flat.reshape(-1), values.reshape(-1, 7))
+    inside = in_bounds(pts[:, None], bounds[row])[:, 0]
+    row, pts, rgb = row[inside], pts[inside], rgb[inside]
+    index = point_to_voxel_index(pts[:, None], bounds[row], size)[:, 0]
+    flat = ((row * size + index[:, 0]) * size + index[:, 1]) * size + index[:, 2]
+    values = torch.cat([pts, rgb.float() / 127.5 - 1.0, torch.ones_like(pts[:, :1])], dim=-1)
+    sums = torch.zeros(n * size**3, 7, device=pts.device).index_add_(0, flat, values)
     sums = sums.reshape(n, size, size, size, 7)
     count = sums[..., 6:]
     means = sums[..., :6] / count.clamp(min=1.0)
-    index = (grid_index(size, pts.device).float() / size).expand(n, -1, -1, -1, -1)
-    grid = torch.cat([means, index, (count > 0).float()], dim=-1)
+    grid_idx = (grid_index(size, pts.device).float() / size).expand(n, -1, -1, -1, -1)
+    grid = torch.cat([means, grid_idx, (count > 0).float()], dim=-1)
     return grid.permute(0, 4, 1, 2, 3).contiguous()
