@@ -9,7 +9,9 @@ for the final waypoint and the others apart, `<layer>/final/...` and `<layer>/ot
 where value stops) and,
 with `--episodes N`, runs N episodes of the benchmark's evaluation protocol (the env seeds of `--seed`):
 success rate, episode length and the execution-failure / timeout shares.
-Prints one JSON line per checkpoint and writes them to <run-dir>.curve.json. This is the
+Prints one JSON line per checkpoint and writes them to <run-dir>.curve.json; `train_cpu_s` is the process's CPU
+seconds of training up to that checkpoint (setup and the update loop with its online episodes, every thread;
+the checks themselves left out), the axis of a learning-per-CPU-second comparison. This is the
 measurement behind the README's "what quick learns"; on 2 CPU cores Ours on press_switch takes
 0.3-0.45 s per update, both layers and the online episodes included (2000 updates with four
 checks of 30 keyframes and 10 evaluation episodes each: 13.2 min). `--set FIELD=VALUE` overrides
@@ -24,6 +26,8 @@ import json
 import time
 from dataclasses import fields, replace
 from pathlib import Path
+
+import torch
 
 from ota_skill import evaluate, metrics, train
 from ota_skill.agents.methods import MethodConfig
@@ -42,12 +46,14 @@ def main() -> None:
     p.add_argument("--demo-dir", default=str(train.DEFAULT_ROOT))
     p.add_argument("--episodes", type=int, default=0,
                    help="also run this many episodes of the evaluation protocol at every check (bench seeds)")
+    p.add_argument("--threads", type=int, default=1, help="torch CPU threads (default 1, as a grid's Ray worker)")
     p.add_argument("--set", nargs="*", default=[], metavar="FIELD=VALUE",
                    help="further method-config overrides (JSON values), e.g. nbp_lr=0.002")
     args = p.parse_args()
     if args.updates < 1 or args.every < 1 or args.episodes < 0:
         p.error("--updates and --every must be positive, --episodes >= 0")
     lo, hi = (int(x) for x in args.heldout.split("-"))
+    torch.set_num_threads(args.threads)
     known = {f.name for f in fields(MethodConfig)}
     if bad := [kv for kv in args.set if "=" not in kv or kv.split("=", 1)[0] not in known]:
         p.error(f"--set takes FIELD=VALUE with a MethodConfig field; got {bad}")
@@ -62,17 +68,23 @@ def main() -> None:
     profile = replace(quick, name=name, overrides={**quick.overrides, "updates": args.updates, **values},
                       checkpoint_every=args.every)
     run_dir = Path(args.run_dir) / f"{args.task}__{args.method}__{name}"
-    curve, began = [], time.time()
+    curve, began, scoring_cpu = [], time.time(), 0.0
+    cpu0 = time.process_time()
 
     def score(event: str, counters: dict) -> None:
+        nonlocal scoring_cpu
         if event != "checkpoint":
             return
+        scored = time.process_time()
         policy = train.load_policy(run_dir)
         acc = train.keyframe_accuracy(policy, args.task, list(range(lo, hi + 1)), args.demo_dir)
         if args.episodes:
             summary = metrics.summarise(evaluate.evaluate(policy, args.task, args.seed, args.episodes))
             acc.update({f"eval/{k}": summary[k] for k in ("sr", "el", "ef", "to")})
-        curve.append({"updates": counters["updates"], "wall_s": round(time.time() - began, 1), **acc})
+        train_cpu = scored - cpu0 - scoring_cpu
+        scoring_cpu += time.process_time() - scored
+        curve.append({"updates": counters["updates"], "wall_s": round(time.time() - began, 1),
+                      "train_cpu_s": round(train_cpu, 1), **acc})
         print(json.dumps(curve[-1]), flush=True)
 
     train.train(args.task, args.method, args.seed, profile, run_dir, demo_root=args.demo_dir, progress=False,
