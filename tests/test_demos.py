@@ -125,3 +125,21 @@ def test_task_version_covers_shared_task_helpers(monkeypatch):
     monkeypatch.setattr(Path, "read_text", lambda self, *a, **k: original(self, *a, **k)
                         + ("\nEDITED = 1\n" if self == grill else ""))
     assert task_version(tasks.env_class("meat_off_grill")) != before
+
+
+def test_demo_views_render_each_frame_once_and_read_back_the_same_pictures(recorded, make_env, tmp_path):
+    from ota_skill.demos.views import DemoViews
+    env = make_env("press_switch", camera_set="front+wrist", render_backend="cpu")
+    frames = [0, 3, len(recorded.frames) - 1]
+    fresh = DemoViews(env, None).observe(recorded, frames[::-1], ["wrist", "front"])  # uncached, other order
+    first = DemoViews(env, tmp_path).observe(recorded, frames[:2], ["front", "wrist"])
+    DemoViews(env, tmp_path).observe(recorded, frames, ["front"])  # one frame more: rendered and added
+    held = DemoViews(None, tmp_path).observe(recorded, frames, ["front"])  # every frame held: no env needed
+    with h5py.File(DemoViews(None, tmp_path).path("front", recorded.seed)) as f:
+        assert f["frame"][()].tolist() == frames
+    for group in ("sensor_data", "sensor_param"):
+        for k, v in fresh[group]["front"].items():
+            assert torch.equal(held[group]["front"][k], v.flip(0)), (group, k)
+        for k, v in fresh[group]["wrist"].items():
+            assert torch.equal(first[group]["wrist"][k], v.flip(0)[:2]), (group, k)
+    assert held["sensor_data"]["front"]["rgb"].shape == (3, 128, 128, 3)

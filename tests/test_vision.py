@@ -27,6 +27,7 @@ from ota_skill.vision import (
     voxelize,
     wrap_angle,
 )
+from ota_skill.vision.voxels import VOXEL_SIZE, aligned_voxelize, expand_bounds, grid_index, in_bounds
 
 # ---------------------------------------------------------------------------------------------
 # Synthetic camera: 32x32 pixels at (0, 0, CAM_HEIGHT) looking straight down (world -z).
@@ -148,6 +149,41 @@ def test_voxelize_drops_everything_outside_and_ignores_nan_when_invalid():
     valid = torch.tensor([[True, True, True, False]])
     grid = voxelize(points, torch.zeros(1, 4, 3), valid, SCENE)
     assert grid[:, 9].sum() == 0 and torch.isfinite(grid).all()
+
+
+def _dense_voxelize(points, rgb, valid, bounds, size=VOXEL_SIZE):
+    """Every point indexed and summed, the outside and invalid ones as zeros: the plain algorithm `voxelize`
+    must equal bit for bit."""
+    n, p, _ = points.shape
+    b = expand_bounds(bounds, n)
+    keep = valid & in_bounds(points, b)
+    index = point_to_voxel_index(points, b, size)
+    flat = ((torch.arange(n)[:, None] * size + index[..., 0]) * size + index[..., 1]) * size + index[..., 2]
+    values = torch.cat([points, rgb.float() / 127.5 - 1.0, torch.ones_like(points[..., :1])], -1)
+    values = torch.where(keep[..., None], values, torch.zeros_like(values))
+    sums = torch.zeros(n * size**3, 7).index_add_(0, flat.reshape(-1), values.reshape(-1, 7)).reshape(n, size, size,
+                                                                                                  size, 7)
+    means = sums[..., :6] / sums[..., 6:].clamp(min=1.0)
+    grid = torch.cat([means, (grid_index(size).float() / size).expand(n, -1, -1, -1, -1), (sums[..., 6:] > 0).float()],
+                     -1)
+    return grid.permute(0, 4, 1, 2, 3).contiguous()
+
+
+@pytest.mark.parametrize("crop", [True, False])
+def test_voxelize_and_aligned_voxelize_equal_every_point_summed(crop: bool):
+    g = torch.Generator().manual_seed(3)
+    n, p = 6, 4000
+    points = torch.rand(n, p, 3, generator=g) * 1.2 - 0.1
+    points[:, ::97] = float("nan")
+    rgb = torch.randint(0, 256, (n, p, 3), generator=g, dtype=torch.uint8)
+    valid = torch.rand(n, p, generator=g) > 0.1
+    centre, phi = torch.tensor([0.5, 0.0, 0.3]).expand(n, 3), (torch.rand(n, generator=g) - 0.5) * 4
+    c = torch.rand(n, 3, generator=g) * 0.6 + 0.2
+    bounds = crop_bounds(c) if crop else torch.tensor([0.0, -0.5, 0.0, 1.0, 0.5, 1.0])
+    assert torch.equal(voxelize(points, rgb, valid, bounds), _dense_voxelize(points, rgb, valid, bounds))
+    aligned = aligned_voxelize(points, rgb, valid, bounds, centre, phi)
+    assert torch.equal(aligned, _dense_voxelize(align_points(points, centre, phi), rgb, valid, bounds))
+    assert aligned[:, 9].sum() > 0
 
 
 def test_voxel_index_centre_and_crop():
