@@ -103,6 +103,19 @@ def roi_entropy_of(env: ActiveCameraEnv, obs: dict, centre: torch.Tensor, camera
                                   ROI_SIZE)[0])
 
 
+def depth_picture(base: ActiveCameraEnv, camera: str = "active") -> dict:
+    """One camera's depth and parameters, rendered now: the same picture as `get_obs` gives, without the other
+    textures and sensors (what a measurement needs, a fraction of an observation's cost)."""
+    for obj in base._hidden_objects:  # as ManiSkill's sensor observation
+        obj.hide_visual()
+    base.scene.update_render(update_sensors=True, update_human_render_cameras=False)
+    sensor = base.scene.sensors[camera]
+    sensor.capture()
+    params = {k: v.clone() for k, v in sensor.get_params().items()}
+    return {"sensor_data": {camera: sensor.get_obs(rgb=False, depth=True, position=False, segmentation=False)},
+            "sensor_param": {camera: params}}
+
+
 def tool_errors(env: ActiveCameraEnv, pose: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
     """Distance (m) and angle (rad) (N,) from each env's tool to its gripper target (N, 8); the angle to the
     nearer of the target and its symmetric twin (turned by pi about the tool axis), as the executor's reached test."""
@@ -211,7 +224,7 @@ def _step_all(env, policy: Policy, obs: dict, running: list[EpisodeInProgress | 
         for r in live:
             initial[r.env_index] = r.initial_view[0]
         base.set_viewpoint(initial)
-        obs_initial = base.get_obs()
+        obs_initial = depth_picture(base)
         for r in live:
             centre = pose[r.env_index:r.env_index + 1, :3]
             r.steps["entropy_initial"].append(roi_entropy_of(base, obs_initial, centre, env_index=r.env_index))

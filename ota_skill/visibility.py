@@ -46,6 +46,21 @@ class Target:
 
 Box = tuple[np.ndarray, np.ndarray]
 """A collision shape's oriented bounding box: (world -> box 4x4 transform, half extents (3,)) in metres."""
+_SHAPE_BOXES: dict[int, tuple[object, list[tuple[np.ndarray, np.ndarray]]]] = {}
+"""Per physx component (by id, with the component to tell a reused id): its collision shapes' boxes in its own
+frame, (box -> component 4x4 transform, half extents). An oriented box costs milliseconds of trimesh, about
+0.7 s for a scene's objects, and a component's shapes do not change, so each is computed once per process."""
+
+
+def _shape_boxes(component) -> list[tuple[np.ndarray, np.ndarray]]:
+    """A component's collision shapes' oriented boxes in its frame (`_SHAPE_BOXES`)."""
+    held = _SHAPE_BOXES.get(id(component))
+    if held is None or held[0] is not component:
+        boxes = [(mesh.bounding_box_oriented.primitive.transform,
+                  np.asarray(mesh.bounding_box_oriented.primitive.extents) / 2)
+                 for mesh in get_component_meshes(component)]
+        held = _SHAPE_BOXES[id(component)] = (component, boxes)
+    return held[1]
 
 
 def task_objects(base: ActiveCameraEnv, env_index: int = 0) -> dict[Target, list[Box]]:
@@ -62,11 +77,8 @@ def task_objects(base: ActiveCameraEnv, env_index: int = 0) -> dict[Target, list
                 continue
             component = obj._objs[env_index].find_component_by_type(sapien.physx.PhysxRigidBaseComponent)
         world = obj.pose[env_index].sp.to_transformation_matrix()
-        boxes = []
-        for mesh in get_component_meshes(component) if component is not None else ():
-            obb = mesh.bounding_box_oriented
-            to_box = np.linalg.inv(world @ obb.primitive.transform)
-            boxes.append((to_box, np.asarray(obb.primitive.extents) / 2))
+        boxes = [(np.linalg.inv(world @ transform), half)
+                 for transform, half in (_shape_boxes(component) if component is not None else ())]
         if boxes:
             out[Target(obj.name, int(seg_id))] = boxes
     return out
