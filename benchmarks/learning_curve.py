@@ -27,7 +27,7 @@ from pathlib import Path
 
 from ota_skill import evaluate, metrics, train
 from ota_skill.agents.methods import MethodConfig
-from ota_skill.files import atomic_write_text
+from ota_skill.utils.files import atomic_write_text
 
 
 def main() -> None:

@@ -89,7 +89,7 @@ def main() -> None:
     df = pd.DataFrame(rows)
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
-    from ota_skill.files import atomic_write_text
+    from ota_skill.utils.files import atomic_write_text
     atomic_write_text(out / "quick_levers.csv", df.to_csv(index=False, float_format="%.2f"))
     print(df.to_markdown(index=False, floatfmt=".2f"))
 

@@ -4,7 +4,7 @@
 each line is the row's context (`CONTEXT`: task, method, submission, profile, training seed, run id,
 episode index, camera set) followed by every field of its `metrics.EpisodeRecord` (env seed, how it
 ended, and per act step the viewpoint, gripper target, execution status, tool errors, reward, demo
-waypoint, target object and its visibility). Files are written atomically (`ota_skill.files`) and
+waypoint, target object and its visibility). Files are written atomically (`ota_skill.utils.files`) and
 validated on reading: a malformed line raises `EpisodeFileError` naming the file and the line.
 
 Read them with pandas as well: ``pd.read_json(path, lines=True)`` gives one row per episode, and
@@ -16,7 +16,7 @@ from __future__ import annotations
 import json
 from pathlib import Path
 
-from ota_skill.files import atomic_write_text
+from ota_skill.utils.files import atomic_write_text
 from ota_skill.metrics import EpisodeRecord
 
 FOLDER = "episodes"

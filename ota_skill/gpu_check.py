@@ -33,7 +33,7 @@ import xml.etree.ElementTree as ElementTree
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from ota_skill.files import atomic_write_text
+from ota_skill.utils.files import atomic_write_text
 from ota_skill.gpu_parts import METHOD, PARTS, TASK, YARDSTICK
 
 GPU_COUNTS = (1, 16, 64, 256)

@@ -8,7 +8,7 @@ motion frames) and one when the act phase has ended. A frame is the env's human-
 (`ota_skill.sim.cameras`, enlarged from 128 px), with a caption: task, env seed, step, phase, the demo
 waypoint the episode goes for, and the execution status once the act has ended. Frames are composed with
 ManiSkill's `tile_images` / `put_text_on_image` and written as H.264 mp4 (yuv420p) by
-`imageio_ffmpeg.write_frames` (the ffmpeg binary imageio-ffmpeg ships), atomically (`ota_skill.files`).
+`imageio_ffmpeg.write_frames` (the ffmpeg binary imageio-ffmpeg ships), atomically (`ota_skill.utils.files`).
 
 Rendering for the video changes no observation: the env renders its sensors afresh for every observation.
 """
@@ -22,7 +22,7 @@ import imageio_ffmpeg
 import numpy as np
 from mani_skill.utils.visualization.misc import put_text_on_image, tile_images
 
-from ota_skill.files import atomic_path
+from ota_skill.utils.files import atomic_path
 from ota_skill.metrics import MAX_STEPS
 
 CONTROL_STEPS_PER_FRAME = 5

@@ -25,7 +25,7 @@ from ota_skill import tasks
 from ota_skill.demos.collection import collect
 from ota_skill.demos.storage import DEFAULT_ROOT, DemoStore, task_version
 from ota_skill.evaluate import roi_entropy_of
-from ota_skill.files import atomic_write
+from ota_skill.utils.files import atomic_write
 
 FIXED = ("front", "overhead", "wrist")
 """The RLBench default cameras compared with the demo viewpoint."""

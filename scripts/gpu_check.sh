@@ -47,7 +47,7 @@ fi
 python3 - "$OUT_DIR/install.json" "$start" "${tarballs[*]:-}" "${unpacked[*]:-}" <<'EOF'
 import importlib.util, json, os, sys, time
 from pathlib import Path
-spec = importlib.util.spec_from_file_location("files", "ota_skill/files.py")  # not the package: it needs gymnasium
+spec = importlib.util.spec_from_file_location("files", "ota_skill/utils/files.py")  # not the package: it needs gymnasium
 files = importlib.util.module_from_spec(spec)
 spec.loader.exec_module(files)
 out, start, tarballs, debs = sys.argv[1], float(sys.argv[2]), sys.argv[3].split(), sys.argv[4].split()

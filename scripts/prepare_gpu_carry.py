@@ -36,7 +36,7 @@ from pathlib import Path
 
 REPO = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(REPO))  # this checkout's ota_skill, also where it is not installed
-from ota_skill.files import atomic_path, atomic_write_text  # noqa: E402
+from ota_skill.utils.files import atomic_path, atomic_write_text  # noqa: E402
 
 DEVICE = REPO / "_device"
 """The git-ignored folder of everything for the device (cache, carries, and there: site/, sys/, out/)."""

@@ -28,7 +28,7 @@ from ota_skill.agents.discretise import normalise_quaternion
 from ota_skill.agents.network import QAttentionNet
 from ota_skill.agents.replay import ReplayElement
 from ota_skill.agents.returns import RETURN_STEPS
-from ota_skill.files import atomic_path
+from ota_skill.utils.files import atomic_path
 from ota_skill.vision.alignment import align_points, align_pose
 from ota_skill.vision.voxels import VOXEL_CHANNELS, VOXEL_SIZE, voxelize
 

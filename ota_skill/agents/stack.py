@@ -27,7 +27,7 @@ from ota_skill.agents.discretise import normalise_viewpoint
 from ota_skill.agents.methods import MethodConfig
 from ota_skill.agents.nbp import NBPAgent, NBPConfig
 from ota_skill.agents.nbv import NBVAgent, NBVConfig
-from ota_skill.files import atomic_path
+from ota_skill.utils.files import atomic_path
 from ota_skill.agents.qattention import DEMO, TASK_REWARD, LayerAgent, QAttentionConfig, aligned_inputs
 from ota_skill.agents.scene import ROIAgent, SceneAgent
 from ota_skill.agents.returns import RETURN_STEPS, n_step_rows

@@ -19,7 +19,7 @@ from pathlib import Path
 import h5py
 import numpy as np
 
-from ota_skill.files import atomic_path
+from ota_skill.utils.files import atomic_path
 
 from .record import DemoEpisode, Frame
 

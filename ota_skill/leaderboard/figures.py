@@ -6,7 +6,7 @@ import numpy as np
 import pandas as pd
 from matplotlib.figure import Figure
 
-from ota_skill.files import atomic_write, atomic_write_text
+from ota_skill.utils.files import atomic_write, atomic_write_text
 from ota_skill.leaderboard.display import method_label, present_runs
 from ota_skill.metrics import EpisodeRecord, episode_values
 from ota_skill.names import KNOWN_METHODS, TASK_TITLES

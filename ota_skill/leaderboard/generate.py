@@ -3,7 +3,7 @@ order, fixed PNG metadata); `check` compares what is committed with a fresh `ren
 import tempfile
 from pathlib import Path
 
-from ota_skill.files import atomic_write_text
+from ota_skill.utils.files import atomic_write_text
 from ota_skill.leaderboard.figures import (FIGURE_PREFIXES, FIGURE_TOLERANCE, looking_figure, proportion_figure,
                                            viewpoint_figure)
 from ota_skill.leaderboard.schema import PROFILES

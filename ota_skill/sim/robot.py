@@ -19,7 +19,7 @@ from pathlib import Path
 from mani_skill.agents.registration import register_agent
 from mani_skill.agents.robots.panda.panda_wristcam import PandaWristCam
 
-from ota_skill.files import atomic_write_text
+from ota_skill.utils.files import atomic_write_text
 
 CACHE_DIR = Path(os.environ.get("OTA_CACHE_DIR", Path.home() / ".cache" / "ota_skill"))
 """Where derived robot descriptions are written (env var OTA_CACHE_DIR)."""

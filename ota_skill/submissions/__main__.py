@@ -6,7 +6,7 @@ import argparse
 import sys
 from pathlib import Path
 
-from ota_skill.cli import ERROR_EXIT, run_command
+from ota_skill.utils.cli import ERROR_EXIT, run_command
 from ota_skill.submissions.remote import Limits
 
 

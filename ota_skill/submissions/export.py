@@ -18,7 +18,7 @@ from pathlib import Path
 
 from safetensors.torch import save_file
 
-from ota_skill.files import atomic_write_text
+from ota_skill.utils.files import atomic_write_text
 from ota_skill.submissions.errors import SubmissionError
 from ota_skill.submissions.manifest import MANIFEST, read_manifest, taken
 

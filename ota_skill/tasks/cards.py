@@ -19,7 +19,7 @@ from pathlib import Path
 import pandas as pd
 
 from ota_skill import tasks
-from ota_skill.files import atomic_write
+from ota_skill.utils.files import atomic_write
 
 VIEWS = ("front", "overhead", "wrist", "active")
 """Cameras shown on a card; 'active' is placed at the first demo viewpoint."""

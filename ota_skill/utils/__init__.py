@@ -1,0 +1,1 @@
+"""Plumbing every layer shares: atomic file writes (`files`) and the command lines' one-line errors (`cli`)."""
