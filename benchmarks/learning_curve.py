@@ -25,7 +25,8 @@ import time
 from dataclasses import fields, replace
 from pathlib import Path
 
-from ota_skill import evaluate, metrics, train
+from ota_skill import train
+from ota_skill.evaluation import evaluator, metrics
 from ota_skill.agents.methods import MethodConfig
 from ota_skill.utils.files import atomic_write_text
 
@@ -70,7 +71,7 @@ def main() -> None:
         policy = train.load_policy(run_dir)
         acc = train.keyframe_accuracy(policy, args.task, list(range(lo, hi + 1)), args.demo_dir)
         if args.episodes:
-            summary = metrics.summarise(evaluate.evaluate(policy, args.task, args.seed, args.episodes))
+            summary = metrics.summarise(evaluator.evaluate(policy, args.task, args.seed, args.episodes))
             acc.update({f"eval/{k}": summary[k] for k in ("sr", "el", "ef", "to")})
         curve.append({"updates": counters["updates"], "wall_s": round(time.time() - began, 1), **acc})
         print(json.dumps(curve[-1]), flush=True)

@@ -65,11 +65,12 @@ def strict_evaluation(task: str, run_dir: Path) -> dict:
     """SR and EF of a trained run under the old executor rule (``strict_execution=True``), same episodes."""
     import torch
 
-    from ota_skill import evaluate, metrics, tasks, train
+    from ota_skill import tasks, train
+    from ota_skill.evaluation import evaluator, metrics
     torch.set_num_threads(1)
     policy = train.load_policy(run_dir)
     env = tasks.make(task, camera_set=policy.camera_set, render_backend="cpu", strict_execution=True)
-    summary = metrics.summarise(evaluate.evaluate(policy, task, 0, 10, env=env))
+    summary = metrics.summarise(evaluator.evaluate(policy, task, 0, 10, env=env))
     env.close()
     return {"strict_sr": summary["sr"], "strict_ef": summary["ef"]}
 

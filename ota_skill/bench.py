@@ -1,10 +1,10 @@
 """``python -m ota_skill.bench --all``: train (or reuse) every method on every task, evaluate, write the leaderboard.
 
 Every (method, task, seed) run is trained with ``ota_skill.train`` under one profile,
-evaluated under the fixed protocol of ``ota_skill.evaluate`` and written as one row of
+evaluated under the fixed protocol of ``ota_skill.evaluation.evaluator`` and written as one row of
 ``leaderboard/results.csv``, its chosen viewpoints and its per-episode records
-(``leaderboard/episodes/<profile>/<run_id>.jsonl``, `ota_skill.episodes`); then the tables and figures
-are regenerated. ``--video`` also films every episode it evaluates (`ota_skill.video`) into
+(``leaderboard/episodes/<profile>/<run_id>.jsonl``, `ota_skill.evaluation.episodes`); then the tables and figures
+are regenerated. ``--video`` also films every episode it evaluates (`ota_skill.evaluation.videos`) into
 ``<--runs>/videos/<profile>/<task>/<method>/seed<k>/``. A run whose row already holds the same run id (a hash of method config, task,
 seed, profile, episodes, package version, task-code version and training and evaluation code
 versions, `ota_skill.versions`) is not repeated, and training resumes from its checkpoint, so an
@@ -37,10 +37,11 @@ from pathlib import Path
 import torch
 from tqdm import tqdm
 
-from ota_skill import __version__, episodes, leaderboard, tasks
+from ota_skill import __version__, leaderboard, tasks
+from ota_skill.evaluation import episodes
 from ota_skill.profiles import PROFILES, get_profile
-from ota_skill.evaluate import evaluate
-from ota_skill.metrics import EpisodeRecord, summarise
+from ota_skill.evaluation.evaluator import evaluate
+from ota_skill.evaluation.metrics import EpisodeRecord, summarise
 from ota_skill.names import KNOWN_METHODS, METHODS, TASKS
 from ota_skill.versions import row_version
 
@@ -137,7 +138,7 @@ def execute(run: Run, runs_root: str, use_wandb: bool = False,
     policy = load_policy(run_dir)
     videos = None
     if video:
-        from ota_skill.video import video_dir
+        from ota_skill.evaluation.videos import video_dir
         videos = video_dir(runs_root, run.profile, run.task, run.method, run.seed)
     records = evaluate(policy, run.task, run.seed, run.episodes, video_dir=videos,
                        num_envs=get_profile(run.profile).num_envs)

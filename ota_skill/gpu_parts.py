@@ -217,14 +217,14 @@ def part_agents(gpu: bool, repo: str) -> dict:
 
 
 def part_evaluation(gpu: bool, num_envs: int, episodes: int) -> dict:
-    """The evaluation protocol (`evaluate.evaluate`) of an untrained `METHOD` stack on `TASK`: `episodes` episodes,
+    """The evaluation protocol (`evaluator.evaluate`) of an untrained `METHOD` stack on `TASK`: `episodes` episodes,
     `num_envs` at a time (more than one: the GPU simulation with partial resets); wall time per episode."""
     from collections import Counter
 
     import torch
 
     from ota_skill.agents.stack import Stack, TrainedPolicy
-    from ota_skill.evaluate import evaluate
+    from ota_skill.evaluation.evaluator import evaluate
     from ota_skill.train import resolve
 
     torch.manual_seed(0)

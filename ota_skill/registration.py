@@ -18,7 +18,7 @@ from functools import partial
 import gymnasium as gym
 from gymnasium.envs.registration import WrapperSpec
 
-from ota_skill.metrics import MAX_STEPS
+from ota_skill.protocol import MAX_STEPS
 from ota_skill.names import TASKS
 
 TASKS_MODULE = "ota_skill.tasks"

@@ -23,7 +23,8 @@ PACKAGE_ROOT = Path(__file__).resolve().parent
 """The `ota_skill` package folder, which the module lists below are relative to."""
 TRAINING_CODE: tuple[str, ...] = ("agents", "train.py", "vision")
 """What a training run depends on beyond its demos: the agents, the trainer and the perception."""
-EVALUATION_CODE: tuple[str, ...] = ("evaluate.py", "metrics.py", "visibility.py", "vision")
+EVALUATION_CODE: tuple[str, ...] = ("protocol.py", "evaluation/evaluator.py", "evaluation/metrics.py",
+                                     "evaluation/visibility.py", "vision")
 """What a results row depends on beyond the trained policy: the protocol, the metrics, the target's visibility
 and the ROI entropy."""
 DIGITS = 12

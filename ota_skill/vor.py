@@ -4,7 +4,7 @@ VOR of a viewpoint (paper Eq. 7) = (1/L) sum_l sum_k E^{l,k}: the ROI occupancy 
 the k-th acting keyframe of demo l, seen from that viewpoint after the viewpoint stage. The
 ROI is the 0.25 m cube around the gripper's next target (the authors' ``roi_size``); the
 entropy comes from a fresh ray-cast occupancy grid of the one view at the released code's
-resolution (``evaluate.MEASURE_OCCUPANCY``: 2 cm voxels over the 1 m scene, a ray per pixel,
+resolution (``evaluator.MEASURE_OCCUPANCY``: 2 cm voxels over the 1 m scene, a ray per pixel,
 128 samples per ray). Each
 camera's VOR is normalised by the demo viewpoint's ("demo" row = 1). The stored demo states
 are re-rendered from every camera, so this needs the demos of ``python -m ota_skill.demos``.
@@ -24,7 +24,7 @@ import torch
 from ota_skill import tasks
 from ota_skill.demos.collection import collect
 from ota_skill.demos.storage import DEFAULT_ROOT, DemoStore, task_version
-from ota_skill.evaluate import roi_entropy_of
+from ota_skill.evaluation.evaluator import roi_entropy_of
 from ota_skill.utils.files import atomic_write
 
 FIXED = ("front", "overhead", "wrist")

@@ -12,7 +12,7 @@ import torch
 from safetensors.torch import save_file
 
 from ota_skill import leaderboard as lb
-from ota_skill.metrics import LOOKING, METRICS
+from ota_skill.evaluation.metrics import LOOKING, METRICS
 
 STAY = {
     "reset": "pass",

@@ -5,8 +5,8 @@ import json
 import pandas as pd
 import pytest
 
-from ota_skill import episodes
-from ota_skill.metrics import EpisodeRecord
+from ota_skill.evaluation import episodes
+from ota_skill.evaluation.metrics import EpisodeRecord
 
 CONTEXT = dict(method="ours", task="press_switch", seed=0, submission=False, camera_set="active", profile="quick",
                run_id="0123456789ab")

@@ -11,9 +11,10 @@ import torch
 from safetensors.torch import load_file
 
 from ota_skill import tasks
-from ota_skill.episodes import read_records
-from ota_skill.evaluate import EVAL_SEED_BASE, eval_seeds, evaluate, run_episode, run_episodes
-from ota_skill.metrics import summarise
+from ota_skill.evaluation.episodes import read_records
+from ota_skill.evaluation.evaluator import evaluate, run_episode, run_episodes
+from ota_skill.protocol import EVAL_SEED_BASE, eval_seeds
+from ota_skill.evaluation.metrics import summarise
 
 
 class Scripted:
@@ -126,8 +127,8 @@ def test_blocked_motions_are_recorded_and_the_episode_goes_on(env):
 
 
 def test_every_executor_status_has_a_metrics_name():
-    from ota_skill.evaluate import STATUS_NAMES
-    from ota_skill.metrics import EXECUTOR_STATUSES
+    from ota_skill.evaluation.evaluator import STATUS_NAMES
+    from ota_skill.evaluation.metrics import EXECUTOR_STATUSES
     assert tuple(STATUS_NAMES.values()) == EXECUTOR_STATUSES
 
 

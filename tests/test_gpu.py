@@ -77,7 +77,8 @@ class StayPut:
 
 @pytest.mark.gpu
 def test_evaluation_over_parallel_envs_resets_ended_episodes_in_place():
-    from ota_skill.evaluate import eval_seeds, evaluate
+    from ota_skill.evaluation.evaluator import evaluate
+    from ota_skill.protocol import eval_seeds
     records = evaluate(StayPut(), "press_switch", 0, N + 2, num_envs=N)  # two envs take a second episode
     assert [r.env_seed for r in records] == eval_seeds(0, N + 2)
     assert all(r.end == "timeout" and r.length == 10 and len(r.entropy_initial) == 10 for r in records)

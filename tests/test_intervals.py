@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from ota_skill.intervals import bootstrap_interval, stable_seed
+from ota_skill.evaluation.intervals import bootstrap_interval, stable_seed
 
 
 def test_identical_outcomes_give_a_point():

@@ -8,9 +8,9 @@ from pathlib import Path
 import pandas as pd
 import pytest
 
-from ota_skill import episodes
+from ota_skill.evaluation import episodes
 from ota_skill import leaderboard as lb
-from ota_skill.metrics import LOOKING, METRICS, EpisodeRecord, summarise
+from ota_skill.evaluation.metrics import LOOKING, METRICS, EpisodeRecord, summarise
 from ota_skill.names import KNOWN_METHODS, TASKS
 
 

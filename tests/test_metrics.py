@@ -4,7 +4,7 @@ import math
 
 import pytest
 
-from ota_skill.metrics import (EPISODE_METRICS, LOOKING, MAX_STEPS, METRICS, EpisodeRecord, aggregate, assig,
+from ota_skill.evaluation.metrics import (EPISODE_METRICS, LOOKING, MAX_STEPS, METRICS, EpisodeRecord, aggregate, assig,
                                camera_travel, episode_values, great_circle, summarise, target_visibility, views,
                                views_per_success)
 

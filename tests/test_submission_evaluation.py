@@ -5,9 +5,9 @@ import pytest
 from safetensors.torch import save_file
 import torch
 
-from ota_skill import episodes
+from ota_skill.evaluation import episodes
 from ota_skill.bench import main as bench_main
-from ota_skill.evaluate import eval_seeds
+from ota_skill.protocol import eval_seeds
 from ota_skill.leaderboard import read_results
 from ota_skill.submissions import fingerprint, read_manifest
 from ota_skill.submissions import seeds as seed_sets

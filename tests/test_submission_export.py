@@ -4,7 +4,7 @@ import json
 
 import pytest
 
-from ota_skill.evaluate import evaluate
+from ota_skill.evaluation.evaluator import evaluate
 from ota_skill.submissions import SubmissionError, build_policy, read_manifest
 from ota_skill.submissions.export import export
 from ota_skill.train import load_policy, train

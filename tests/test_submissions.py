@@ -9,7 +9,7 @@ import imageio_ffmpeg
 import pytest
 import torch
 
-from ota_skill import episodes
+from ota_skill.evaluation import episodes
 from ota_skill.bench import main as bench_main
 from ota_skill.leaderboard import read_results
 from ota_skill.submissions import SubmissionError, build_policy, read_manifest

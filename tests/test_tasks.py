@@ -11,7 +11,7 @@ import torch
 
 import ota_skill.tasks as tasks
 from mani_skill.utils.registration import REGISTERED_ENVS
-from ota_skill import metrics
+from ota_skill.evaluation import metrics
 from ota_skill.sim import ActiveCameraEnv, Status
 from ota_skill.sim.poses import to_local
 from ota_skill.tasks import _grill as grill

@@ -20,6 +20,7 @@ def package_copy(root: Path, edit: tuple[str, str, str] | None = None) -> Path:
         if src.is_dir():
             shutil.copytree(src, root / part, ignore=shutil.ignore_patterns("__pycache__"))
         else:
+            (root / part).parent.mkdir(parents=True, exist_ok=True)
             shutil.copy(src, root / part)
     if edit is not None:
         file, old, new = edit
@@ -57,7 +58,7 @@ def test_a_training_code_edit_changes_the_training_version_only(original, tmp_pa
 
 
 def test_an_evaluation_code_edit_changes_the_evaluation_version_only(original, tmp_path):
-    edited = package_copy(tmp_path, ("metrics.py", "MAX_STEPS = 10", "MAX_STEPS = 11"))
+    edited = package_copy(tmp_path, ("protocol.py", "MAX_STEPS = 10", "MAX_STEPS = 11"))
     assert versions.evaluation_version(edited) != versions.evaluation_version(original)
     assert versions.training_version(CONFIG, edited) == versions.training_version(CONFIG, original)
 

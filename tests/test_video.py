@@ -7,12 +7,13 @@ import numpy as np
 import pytest
 import torch
 
-from ota_skill.evaluate import EVAL_SEED_BASE, run_episode
+from ota_skill.evaluation.evaluator import run_episode
+from ota_skill.protocol import EVAL_SEED_BASE
 from mani_skill.trajectory.dataset import load_h5_data
 from mani_skill.trajectory.utils import dict_to_list_of_dicts
 
-from ota_skill.record_episode import ACTION_WIDTH, PhaseActions, record_episode
-from ota_skill.video import SCENE_SIZE, EpisodeVideo
+from ota_skill.evaluation.recording import ACTION_WIDTH, PhaseActions, record_with_maniskill
+from ota_skill.evaluation.videos import SCENE_SIZE, EpisodeVideo
 
 EVERY = 10
 """Control steps per motion frame in these tests (fewer renders than the default)."""
@@ -98,7 +99,7 @@ class Keep(gym.Wrapper):
 
 
 def test_maniskill_record_episode_saves_trajectory_and_motion_video(env, control_steps, tmp_path):
-    rec = record_episode(Keep(env), str(tmp_path), every=EVERY, trajectory_name="traj", save_trajectory=True,
+    rec = record_with_maniskill(Keep(env), str(tmp_path), every=EVERY, trajectory_name="traj", save_trajectory=True,
                          save_video=True, video_fps=10)
     rec.reset(seed=EVAL_SEED_BASE)
     kf = env.unwrapped.demo_keyframes()[0]

@@ -8,7 +8,7 @@ into one world point cloud and builds the 12-d proprio vector. `act` answers the
 (`obs["extra"]["phase"]`): a viewpoint (N, 2) in observe, a pose (N, 8) in act; the replay fields of
 the current step accumulate in `step_rows`. `update` is the double-DQN update of both layers (`td`)
 or the cross-entropy of their Q-maps and heads against the demo actions (`bc`, `bc_loss`).
-`TrainedPolicy` is the evaluation-facing face (it implements `ota_skill.evaluate.Policy`): `reset`, `observe(obs) -> view`, `act(obs) -> pose`, `roi`.
+`TrainedPolicy` is the evaluation-facing face (it implements `ota_skill.evaluation.evaluator.Policy`): `reset`, `observe(obs) -> view`, `act(obs) -> pose`, `roi`.
 """
 
 from __future__ import annotations

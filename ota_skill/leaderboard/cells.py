@@ -7,9 +7,10 @@ import numpy as np
 import pandas as pd
 
 from ota_skill import profiles
-from ota_skill.intervals import bootstrap_interval
+from ota_skill.evaluation.intervals import bootstrap_interval
 from ota_skill.leaderboard.display import SHORT_MARK, estimate
-from ota_skill.metrics import MAX_STEPS, EpisodeRecord, episode_values
+from ota_skill.evaluation.metrics import EpisodeRecord, episode_values
+from ota_skill.protocol import MAX_STEPS
 from ota_skill.names import TASKS
 
 _BINARY = ("sr", "ef", "to")

@@ -8,7 +8,7 @@ from matplotlib.figure import Figure
 
 from ota_skill.utils.files import atomic_write, atomic_write_text
 from ota_skill.leaderboard.display import method_label, present_runs
-from ota_skill.metrics import EpisodeRecord, episode_values
+from ota_skill.evaluation.metrics import EpisodeRecord, episode_values
 from ota_skill.names import KNOWN_METHODS, TASK_TITLES
 
 FIGURE_PREFIXES = ("result_proportion_", "viewpoints_", "looking_")

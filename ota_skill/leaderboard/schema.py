@@ -6,7 +6,8 @@ import pandas as pd
 
 from ota_skill import profiles
 from ota_skill.leaderboard.display import SUBMISSION_MARK, markdown_table
-from ota_skill.metrics import LOOKING, MAX_STEPS, METRICS
+from ota_skill.evaluation.metrics import LOOKING, METRICS
+from ota_skill.protocol import MAX_STEPS
 from ota_skill.names import TASKS
 
 PROFILES: tuple[str, ...] = tuple(profiles.PROFILES)

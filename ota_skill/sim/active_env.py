@@ -47,7 +47,7 @@ from mani_skill.utils.scene_builder.table import TableSceneBuilder
 from mani_skill.utils.structs import Actor, Articulation, ArticulationJoint
 from mani_skill.utils.structs.pose import Pose
 
-from ota_skill import metrics
+from ota_skill import protocol
 
 from . import cameras
 from .executor import Executor, ExecutorConfig, Status, is_invalid
@@ -92,8 +92,8 @@ class ActiveCameraEnv(BaseEnv):
     SUPPORTED_REWARD_MODES = ("sparse", "none")
     agent: PandaOTA
 
-    MAX_STEPS = metrics.MAX_STEPS
-    """Act steps per episode (paper: 10; its one home is `ota_skill.metrics.MAX_STEPS`)."""
+    MAX_STEPS = protocol.MAX_STEPS
+    """Act steps per episode (paper: 10; its one home is `ota_skill.protocol.MAX_STEPS`)."""
     ROBOT_BASE = (-0.615, 0.0, 0.0)
     """Panda base position (m, world); the table top is z = 0."""
     SCENE_BOUNDS = (-0.5, -0.5, -0.15, 0.5, 0.5, 0.85)

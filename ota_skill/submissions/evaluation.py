@@ -1,7 +1,7 @@
 """A submission under the benchmark's protocol: validated first, isolated, with progress, resumable.
 
 `evaluate_submission` runs `validate` on the tasks asked for (and stops on any problem), then per
-task and seed index evaluates the `RemotePolicy` episode by episode with `ota_skill.evaluate.run_episode`
+task and seed index evaluates the `RemotePolicy` episode by episode with `ota_skill.evaluation.evaluator.run_episode`
 on the seed set of `seeds` (public, or hidden with a salt), showing a progress bar of episodes and one
 result line per task. After every episode the records so far are written to
 ``<runs>/submissions/<profile>/<run_id>.jsonl`` (`partial_path`); ``resume=True`` continues from there,
@@ -19,9 +19,9 @@ from pathlib import Path
 
 from tqdm import tqdm
 
-from ota_skill import episodes as episode_files
+from ota_skill.evaluation import episodes as episode_files
 from ota_skill import leaderboard
-from ota_skill.metrics import EpisodeRecord, summarise
+from ota_skill.evaluation.metrics import EpisodeRecord, summarise
 from ota_skill.names import TASKS
 from ota_skill.submissions import seeds as seed_sets
 from ota_skill.submissions.errors import SubmissionError
@@ -98,7 +98,7 @@ def _evaluate(sub: Submission, policy: RemotePolicy, task_names: list[str], prof
               salt: str | None, videos_root, runs_root, resume: bool, device: str, envs) -> tuple[list, list, list]:
     """`evaluate_submission` after validation, with its policy process."""
     from ota_skill import tasks
-    from ota_skill.evaluate import run_episode
+    from ota_skill.evaluation.evaluator import run_episode
     seed_set = seed_sets.seed_set(salt)
     method = sub.name + (HIDDEN_SUFFIX if salt else "")
     notes = "; ".join(["privileged: reads the simulator"] * sub.privileged + [f"seeds: {seed_set}"])
@@ -122,7 +122,7 @@ def _evaluate(sub: Submission, policy: RemotePolicy, task_names: list[str], prof
                               desc=f"{sub.name} {task} seed{seed}", leave=False):
                     video = None
                     if videos_root is not None:
-                        from ota_skill.video import EpisodeVideo, video_dir
+                        from ota_skill.evaluation.videos import EpisodeVideo, video_dir
                         video = EpisodeVideo(video_dir(videos_root, profile, task, method, seed)
                                              / f"episode{e:03d}_seed{env_seeds[e]}.mp4", task)
                     policy.episode = e - 1  # reset() starts episode e

@@ -1,9 +1,9 @@
 """The evaluation seed set of a submission's evaluation: the public one, or a hidden one a maintainer holds.
 
-Public: `ota_skill.evaluate.eval_seeds` (in the repository; for local development). Hidden: set
+Public: `ota_skill.protocol.eval_seeds` (in the repository; for local development). Hidden: set
 ``OTA_HIDDEN_SEED_SALT`` (`SALT_VARIABLE`) to a secret string, kept out of the repository; episode e of
 seed index s on a task then uses env seed ``HIDDEN_SEED_BASE + sha256(salt, task, s, e) mod HIDDEN_SEED_SPAN``,
-disjoint from the demo seeds (0..) and the public ones (`EVAL_SEED_BASE` + ...). A hidden evaluation's
+disjoint from the demo seeds (0..) and the public ones (`ota_skill.protocol.EVAL_SEED_BASE` + ...). A hidden evaluation's
 rows carry the method name ``<name>.hidden`` (`manifest.HIDDEN_SUFFIX`), so the tables show them apart
 from the public rows, and their notes name the seed set by the salt's `salt_id` (not the salt).
 """
@@ -12,6 +12,8 @@ from __future__ import annotations
 
 import hashlib
 import os
+
+from ota_skill.protocol import eval_seeds
 
 SALT_VARIABLE = "OTA_HIDDEN_SEED_SALT"
 """The environment variable holding a hidden seed set's salt."""
@@ -38,7 +40,6 @@ def salt_id(salt: str) -> str:
 
 def episode_seeds(task: str, seed_index: int, episodes: int, salt: str | None = None) -> list[int]:
     """Env seeds of one seed index's evaluation episodes: public without a salt, hidden with one."""
-    from ota_skill.evaluate import eval_seeds
     public = eval_seeds(seed_index, episodes)
     if salt is None:
         return public

@@ -14,6 +14,7 @@ from collections.abc import Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
 
+from ota_skill.protocol import eval_seeds
 from ota_skill.submissions.errors import SubmissionError
 from ota_skill.submissions.guard import load_weights
 from ota_skill.submissions.manifest import read_manifest, unknown_tasks
@@ -47,7 +48,6 @@ class Report:
 
 def check_task(policy: RemotePolicy, env) -> str:
     """One reset / observe / act of a policy on a built env of its task; what it returned, in words."""
-    from ota_skill.evaluate import eval_seeds
     policy.bind(env)
     obs, _ = env.reset(seed=eval_seeds(0, 1)[0])
     policy.reset()

@@ -17,7 +17,7 @@ import json
 from pathlib import Path
 
 from ota_skill.utils.files import atomic_write_text
-from ota_skill.metrics import EpisodeRecord
+from ota_skill.evaluation.metrics import EpisodeRecord
 
 FOLDER = "episodes"
 """Folder of the per-episode records, beside `results.csv`."""

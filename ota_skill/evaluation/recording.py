@@ -7,7 +7,7 @@ act); it stops with ``'dict' object has no attribute 'repeat'``. Its video also 
 env step, and an act step is hundreds of control steps, so the arm's motion is never seen (its
 ``render_substeps`` renders every physics substep instead: five frames per control step).
 
-`record_episode(env, output_dir, ...)` makes it work without changing either: `PhaseActions` gives
+`record_with_maniskill(env, output_dir, ...)` makes it work without changing either: `PhaseActions` gives
 the env a Box action space of `ACTION_WIDTH` = 10, ``[theta, phi, x, y, z, qw, qx, qy, qz, gripper_open]``,
 of which the current phase reads its half; `RecordOTAEpisode` (ManiSkill's class, with two overrides)
 also takes the dict actions, storing them as that row with the unused half NaN, and takes a video
@@ -77,7 +77,7 @@ class RecordOTAEpisode(RecordEpisode):
 
     def __init__(self, env: gym.Env, output_dir: str, every: int = CONTROL_STEPS_PER_FRAME, **kwargs):
         if not isinstance(env, PhaseActions):
-            raise ValueError("RecordOTAEpisode records a PhaseActions env; use record_episode(env, ...)")
+            raise ValueError("RecordOTAEpisode records a PhaseActions env; use record_with_maniskill(env, ...)")
         if every < 1:
             raise ValueError(f"every must be >= 1 control step, got {every}")
         super().__init__(env, output_dir, **kwargs)
@@ -104,7 +104,7 @@ class RecordOTAEpisode(RecordEpisode):
         super().close()
 
 
-def record_episode(env: gym.Env, output_dir: str, every: int = CONTROL_STEPS_PER_FRAME, **kwargs) -> RecordOTAEpisode:
+def record_with_maniskill(env: gym.Env, output_dir: str, every: int = CONTROL_STEPS_PER_FRAME, **kwargs) -> RecordOTAEpisode:
     """An OTA env wrapped for ManiSkill's `RecordEpisode` (its keyword arguments: `save_trajectory`, `save_video`,
     `trajectory_name`, `video_fps`, ...); make the env with a `render_mode` (e.g. "rgb_array") to save videos."""
     return RecordOTAEpisode(PhaseActions(env), output_dir, every=every, **kwargs)

@@ -21,8 +21,7 @@ from dataclasses import asdict, dataclass
 import functools
 import math
 
-MAX_STEPS = 10
-"""Act steps per episode (paper Sec. V: episodes are limited to 10 steps)."""
+from ota_skill.protocol import MAX_STEPS
 
 ENDS: tuple[str, ...] = ("success", "timeout", "execution_failure")
 """How an episode ends: task solved; `MAX_STEPS` used up; an invalid action (the executor's `ik_failed` or
@@ -63,7 +62,7 @@ class EpisodeRecord:
     viewpoints: tuple[tuple[float, float], ...] = ()
     """Per step: chosen camera (theta, phi) in radians, world frame; empty for fixed cameras."""
     env_seed: int | None = None
-    """The environment seed of the episode (`evaluate.eval_seeds`); None when not recorded."""
+    """The environment seed of the episode (`ota_skill.protocol.eval_seeds`); None when not recorded."""
     initial_viewpoint: tuple[float, ...] = ()
     """The camera (theta, phi) in radians at reset, where `camera_travel` starts; empty when not recorded."""
     targets: tuple[tuple[float, ...], ...] = ()
@@ -77,7 +76,7 @@ class EpisodeRecord:
     waypoints: tuple[str, ...] = ()
     """Per step: the demo waypoint (`Keyframe.name`) the episode had not reached yet: its phase of the task."""
     target_objects: tuple[str, ...] = ()
-    """Per step: the task object that waypoint acts on (`ota_skill.visibility`); empty exactly when `waypoints` is."""
+    """Per step: the task object that waypoint acts on (`ota_skill.evaluation.visibility`); empty exactly when `waypoints` is."""
     visibility: tuple[float, ...] = ()
     """Per step: share of the target object's pixels visible in the view the act was chosen from, 0..1."""
 

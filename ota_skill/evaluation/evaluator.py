@@ -1,9 +1,9 @@
-"""The evaluation protocol: every method meets the same initial scenes and yields EpisodeRecords.
+"""The evaluator: the evaluation protocol run on a policy; every method meets the same initial scenes and yields
+EpisodeRecords.
 
-Protocol (paper Sec. V): at most ``MAX_STEPS`` observe+act steps per episode, variation 0;
-evaluation seeds are disjoint from the demo seeds (0..) and fixed per seed index, so every
-method sees the same scenes: episode e of seed index s uses env seed
-``EVAL_SEED_BASE + 1000 * s + e``. An episode ends in success, in an execution failure (an
+Protocol (paper Sec. V; its fixed terms in `ota_skill.protocol`): at most ``MAX_STEPS`` observe+act steps per
+episode, variation 0, the evaluation seeds of `eval_seeds` (disjoint from the demo seeds, fixed per seed index,
+so every method sees the same scenes). An episode ends in success, in an execution failure (an
 invalid action: the executor's ``ik_failed`` / ``out_of_workspace``) or in a timeout; a
 ``not_reached`` step (a motion blocked by contact) is recorded and the episode goes on.
 
@@ -20,17 +20,11 @@ NBP action) seen before the NBV move, after it, and from the episode's initial v
 the current scene: the inputs of ASSIG and AIIG. It also records the gripper target sent, the
 tool's position and rotation error to it after the act, the reward, the demo waypoint the
 episode goes for and its task object, and that object's visibility in the view acted on
-(`ota_skill.visibility`); none of these measurements changes what the policy observes.
-
-``python -m ota_skill.evaluate --run <run dir> | --submission <folder> --task <name>`` runs the
-protocol on one trained run or submission, prints its metrics and can write its per-episode
-records (``--records``) and one video per episode (``--video``, `ota_skill.video`).
+(`ota_skill.evaluation.visibility`); none of these measurements changes what the policy observes.
 """
 
 from __future__ import annotations
 
-import argparse
-import sys
 from pathlib import Path
 from typing import TYPE_CHECKING, Protocol
 
@@ -38,18 +32,17 @@ import torch
 from mani_skill.utils.structs.pose import Pose
 
 from ota_skill import tasks
-from ota_skill.metrics import EpisodeRecord
+from ota_skill.protocol import eval_seeds
+from ota_skill.evaluation.metrics import EpisodeRecord
 from ota_skill.sim import ActiveCameraEnv, Status, reset_envs
 from ota_skill.sim.executor import flip_about_tool_axis, rotation_error
-from ota_skill.visibility import DemoProgress, visible_share
+from ota_skill.evaluation.visibility import DemoProgress, visible_share
 from ota_skill.vision import ROI_SIZE, view_roi_entropy
 from ota_skill.vision.occupancy import OccupancyConfig
 
 if TYPE_CHECKING:
-    from ota_skill.video import EpisodeVideo
+    from ota_skill.evaluation.videos import EpisodeVideo
 
-EVAL_SEED_BASE = 10_000
-"""First evaluation seed; demos use seeds from 0, far below."""
 MEASURE_OCCUPANCY = OccupancyConfig()
 """Occupancy of the entropy measurements (ASSIG / AIIG / VOR): the released code's (2 cm voxels, every pixel,
 128 samples per ray). Coarser settings leave free voxels between rays unseen, which biases against far cameras."""
@@ -71,13 +64,6 @@ class Policy(Protocol):
 
     def act(self, obs: dict) -> torch.Tensor:
         """Gripper target (N, 8) [xyz, wxyz, gripper_open], world frame."""
-
-
-def eval_seeds(seed_index: int, episodes: int) -> list[int]:
-    """Environment seeds of one seed index's evaluation episodes."""
-    if seed_index < 0 or episodes < 1:
-        raise ValueError(f"seed_index must be >= 0 and episodes >= 1, got {seed_index}, {episodes}")
-    return [EVAL_SEED_BASE + 1000 * seed_index + e for e in range(episodes)]
 
 
 def clip_pose(env: ActiveCameraEnv, pose: torch.Tensor) -> torch.Tensor:
@@ -113,7 +99,7 @@ def tool_errors(env: ActiveCameraEnv, pose: torch.Tensor) -> tuple[torch.Tensor,
 
 def measures_visibility(env: ActiveCameraEnv, obs: dict) -> bool:
     """Whether the target's visibility can be measured: CPU simulation, segmentation in the observations (the
-    envs' default observation mode; `ota_skill.visibility`)."""
+    envs' default observation mode; `ota_skill.evaluation.visibility`)."""
     return not env.gpu_sim_enabled and all("segmentation" in obs["sensor_data"][c] for c in env.camera_names)
 
 
@@ -273,73 +259,10 @@ def evaluate(policy: Policy, task: str, seed_index: int, episodes: int, env=None
         seeds = eval_seeds(seed_index, episodes)
         videos = None
         if video_dir is not None:
-            from ota_skill.video import EpisodeVideo
+            from ota_skill.evaluation.videos import EpisodeVideo
             videos = [EpisodeVideo(Path(video_dir) / f"episode{e:03d}_seed{seed}.mp4", task)
                       for e, seed in enumerate(seeds)]
         return run_episodes(env, policy, seeds, videos)
     finally:
         if own:
             env.close()
-
-
-def main(argv: list[str] | None = None) -> int:
-    """`python -m ota_skill.evaluate`: the protocol on one trained run or submission; prints its metrics."""
-    from ota_skill import episodes as episode_files
-    from ota_skill.metrics import LOOKING, METRICS, summarise
-    p = argparse.ArgumentParser(prog="python -m ota_skill.evaluate", description=main.__doc__)
-    source = p.add_mutually_exclusive_group(required=True)
-    source.add_argument("--run", type=Path, help="a trained run directory (runs/<profile>/<task>/<method>/seed<k>)")
-    source.add_argument("--submission", type=Path, help="a submission folder (leaderboard/submissions/<name>)")
-    p.add_argument("--task", help="task name (a run directory knows its own)")
-    p.add_argument("--seed-index", type=int, default=0, help="evaluation seed index (default 0; eval_seeds)")
-    p.add_argument("--episodes", type=int, default=10, help="episodes (default 10)")
-    p.add_argument("--video", type=Path, metavar="DIR", help="write one mp4 per episode into DIR")
-    p.add_argument("--records", type=Path, metavar="JSONL", help="write the per-episode records to JSONL")
-    args = p.parse_args(argv)
-    if args.episodes < 1 or args.seed_index < 0:
-        p.error("--episodes must be >= 1 and --seed-index >= 0")
-    env = None
-    if args.run is not None:
-        import json
-
-        from ota_skill.train import load_policy
-        if not (args.run / "config.json").is_file():
-            p.error(f"{args.run}: no config.json; pass a run directory that ota_skill.train wrote")
-        task = json.loads((args.run / "config.json").read_text())["task"]
-        if args.task not in (None, task):
-            p.error(f"{args.run} was trained on {task}, not {args.task}")
-        policy, name = load_policy(args.run), json.loads((args.run / "config.json").read_text())["method"]
-    else:
-        from ota_skill.submissions import SubmissionError, build_policy, read_manifest
-        try:
-            sub = read_manifest(args.submission)
-            task = args.task or (sub.tasks[0] if len(sub.tasks) == 1 else None)
-            if task is None:
-                p.error(f"--task: the submission declares {list(sub.tasks)}; say which")
-            policy, name = build_policy(sub, task), sub.name
-        except SubmissionError as e:
-            print(f"evaluate: {e}", file=sys.stderr)
-            return 2
-        env = tasks.make(task, camera_set=sub.camera_set, render_backend="cpu")
-        if sub.privileged:
-            policy.bind(env)
-    try:
-        records = evaluate(policy, task, args.seed_index, args.episodes, env=env, video_dir=args.video)
-    finally:
-        if env is not None:
-            env.close()
-    summary = summarise(records)
-    print(f"{name} on {task}, seed index {args.seed_index}, {args.episodes} episodes:")
-    for m in METRICS + LOOKING:
-        print(f"  {m:18s} {summary[m]:.4g}")
-    if args.records is not None:
-        episode_files.write_records(args.records, records, method=name, task=task, seed=args.seed_index,
-                                    submission=args.submission is not None, camera_set=policy.camera_set)
-        print(f"wrote {args.records}")
-    if args.video is not None:
-        print(f"wrote {args.episodes} videos into {args.video}")
-    return 0
-
-
-if __name__ == "__main__":
-    sys.exit(main())

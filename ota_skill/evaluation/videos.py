@@ -1,6 +1,6 @@
 """Episode videos: the scene from a fixed camera beside what the policy's cameras see, the arm's motion included.
 
-`EpisodeVideo` is driven by `evaluate.run_episode`: a frame at reset, one after each observe phase
+`EpisodeVideo` is driven by `evaluator.run_episode`: a frame at reset, one after each observe phase
 (the view the policy then acts on), one every `CONTROL_STEPS_PER_FRAME` control steps while the
 executor drives the arm (through the env's ``on_control_step`` hook, as the demo recorder keeps its
 motion frames) and one when the act phase has ended. A frame is the env's human-render camera
@@ -23,7 +23,7 @@ import numpy as np
 from mani_skill.utils.visualization.misc import put_text_on_image, tile_images
 
 from ota_skill.utils.files import atomic_path
-from ota_skill.metrics import MAX_STEPS
+from ota_skill.protocol import MAX_STEPS
 
 CONTROL_STEPS_PER_FRAME = 5
 """Control steps between two motion frames (0.25 s of simulated time at the envs' 20 Hz control rate)."""
