@@ -1,4 +1,4 @@
-"""The benchmark's task and method names, in one place; every other module imports them."""
+"""The benchmark's task and method names and the tasks' gymnasium ids, in one place; every other module imports them."""
 from itertools import combinations
 
 TASKS: tuple[str, ...] = (
@@ -61,3 +61,13 @@ paper_name: dict[str, str] = {
 
 TASK_TITLES: dict[str, str] = {t: t.replace("_", " ").title() for t in TASKS}
 """Column title of each task (e.g. `Meat Off Grill`)."""
+
+
+def env_id_of(task: str) -> str:
+    """The registered id of a task name: ``OTA-<CamelCaseName>-v1``."""
+    return "OTA-" + "".join(word.capitalize() for word in task.split("_")) + "-v1"
+
+
+ENV_IDS: dict[str, str] = {task: env_id_of(task) for task in TASKS}
+"""Task name -> gymnasium id (`ota_skill.registration` registers them on ``import ota_skill``, `ota_skill.tasks`
+with ManiSkill)."""

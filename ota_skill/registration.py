@@ -6,8 +6,8 @@ still makes ``gymnasium.make("OTA-PressSwitch-v1")`` work, as ``gymnasium.make("
 does in a fresh process, `register_placeholders` first registers each id with ManiSkill's spec (time
 limit, ManiSkill's ``TimeLimitWrapper``, no env checker) and an entry point that imports
 ``ota_skill.tasks`` and hands over to ManiSkill's ``make``. ``ota_skill.tasks`` withdraws the
-placeholders before its first task module registers, so ManiSkill's own specs replace them without
-gymnasium's "Overriding environment" warning.
+placeholders (every spec of these ids that ManiSkill has not registered) before its first task module
+registers, so ManiSkill's own specs replace them without gymnasium's "Overriding environment" warning.
 """
 
 from __future__ import annotations
@@ -19,22 +19,13 @@ import gymnasium as gym
 from gymnasium.envs.registration import WrapperSpec
 
 from ota_skill.protocol import MAX_STEPS
-from ota_skill.names import TASKS
+from ota_skill.names import ENV_IDS
 
 TASKS_MODULE = "ota_skill.tasks"
 """The package whose import registers the real (ManiSkill) specs."""
 TIME_LIMIT = WrapperSpec("MSTimeLimit", entry_point="mani_skill.utils.registration:TimeLimitWrapper",
                          kwargs={"max_episode_steps": MAX_STEPS})
 """The wrapper ManiSkill's ``register_env`` adds to every spec (batched ``truncated``)."""
-
-
-def env_id_of(task: str) -> str:
-    """The registered id of a task name: ``OTA-<CamelCaseName>-v1``."""
-    return "OTA-" + "".join(word.capitalize() for word in task.split("_")) + "-v1"
-
-
-ENV_IDS: dict[str, str] = {task: env_id_of(task) for task in TASKS}
-"""Task name -> gymnasium id (``ota_skill.tasks.TASK_IDS`` holds the same, registered by ManiSkill)."""
 
 
 def _make(env_id: str, **kwargs):
@@ -56,14 +47,6 @@ def _make_vec(env_id: str, **kwargs):
 def is_placeholder(spec: gym.envs.registration.EnvSpec) -> bool:
     """Whether a registry entry is one of ours (not yet replaced by ManiSkill's)."""
     return isinstance(spec.entry_point, partial) and spec.entry_point.func is _make
-
-
-def withdraw_placeholders() -> None:
-    """Remove our placeholders from gymnasium's registry (ManiSkill's specs are about to take their place)."""
-    for env_id in ENV_IDS.values():
-        spec = gym.registry.get(env_id)
-        if spec is not None and is_placeholder(spec):
-            del gym.registry[env_id]
 
 
 def register_placeholders() -> None:

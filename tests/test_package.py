@@ -63,7 +63,8 @@ def same(spec):
 def test_import_ota_skill_registers_every_id_cheaply_as_maniskill_would(tmp_path):
     code = _SAME_BUT_ENTRY + """
 import sys, gymnasium, ota_skill
-from ota_skill.registration import ENV_IDS, is_placeholder
+from ota_skill.names import ENV_IDS
+from ota_skill.registration import is_placeholder
 placeholders = {i: gymnasium.spec(i) for i in ENV_IDS.values()}
 assert all(is_placeholder(s) for s in placeholders.values())
 heavy = [m for m in ("mani_skill", "sapien", "torch") if m in sys.modules]

@@ -7,14 +7,24 @@ import sapien
 from mani_skill.render.utils import can_render
 from mani_skill.utils.registration import REGISTERED_ENVS
 
-from ota_skill.registration import ENV_IDS, withdraw_placeholders
+from ota_skill.names import ENV_IDS
 
-withdraw_placeholders()  # `import ota_skill`'s placeholders give way to ManiSkill's specs, registered below
+
+
+def _withdraw_placeholders() -> None:
+    """Remove ``import ota_skill``'s placeholders (`ota_skill.registration`) from gymnasium's registry: the specs of
+    our ids that ManiSkill has not registered. ManiSkill's own specs, registered below, take their place."""
+    for env_id in ENV_IDS.values():
+        if env_id not in REGISTERED_ENVS:
+            gym.registry.pop(env_id, None)
+
+
+_withdraw_placeholders()
 
 from . import basketball_in_hoop, meat_off_grill, meat_on_grill, open_drawer, press_switch, put_rubbish_in_bin, take_money_out_safe, unplug_charger  # noqa: E402, F401  (registers the environments)
 
 TASK_IDS = ENV_IDS
-"""Task name -> registered environment id (`ota_skill.registration.ENV_IDS`)."""
+"""Task name -> registered environment id (`ota_skill.names.ENV_IDS`)."""
 
 
 def env_id(task: str) -> str:
