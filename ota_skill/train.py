@@ -52,11 +52,11 @@ from ota_skill.agents.online import OnlineRunner
 from ota_skill.agents.replay import PrioritizedReplayBuffer
 from ota_skill.agents.stack import Stack, TrainedPolicy
 from ota_skill.demos.collection import collect
-from ota_skill.demos.storage import DEFAULT_ROOT, DemoStore, task_version
+from ota_skill.demos.storage import DEFAULT_ROOT, DemoStore
 from ota_skill.utils.files import atomic_path, atomic_write_text
 from ota_skill.profiles import PROFILES, Profile, get_profile
 from ota_skill.sim.executor import rotation_error
-from ota_skill.versions import training_version
+from ota_skill.versions import task_version, training_version
 
 
 TRAIN_SEED_OFFSET = 1_000_000

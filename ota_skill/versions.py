@@ -1,9 +1,10 @@
-"""Code versions of a benchmark run: short hashes of the code its training and its evaluation ran.
+"""Code versions: short hashes of the code a task's demos, a training run and an evaluation ran.
 
-Like the demos' `task_version` (which already covers the tasks, the sim layer and the recorder),
-each hash is taken over the modules' syntax trees without docstrings (`demos.storage._code_only`),
-so editing documentation changes no version:
+Each hash is taken over the modules' syntax trees without docstrings (`code_only`), so editing documentation
+changes no version; this module imports nothing of the package, so every layer can ask it:
 
+- `task_version(env_cls)`: the code behind a task's demos (`DEMO_CODE`: its module, the shared task helpers,
+  the recorder, the collection and the sim layer); the demo cache is keyed by it (`ota_skill.demos`).
 - `training_version(config)`: `TRAINING_CODE` plus the resolved method config; a run directory's
   ``config.json`` records it (`train.run_config`), and `bench` retrains a run trained under another.
 - `evaluation_version()`: `EVALUATION_CODE`; a change re-evaluates finished runs without retraining.
@@ -12,12 +13,12 @@ so editing documentation changes no version:
 
 from __future__ import annotations
 
+import ast
 import functools
 import hashlib
+import inspect
 import json
 from pathlib import Path
-
-from ota_skill.demos.storage import _code_only
 
 PACKAGE_ROOT = Path(__file__).resolve().parent
 """The `ota_skill` package folder, which the module lists below are relative to."""
@@ -27,8 +28,38 @@ EVALUATION_CODE: tuple[str, ...] = ("protocol.py", "evaluation/evaluator.py", "e
                                      "evaluation/visibility.py", "vision")
 """What a results row depends on beyond the trained policy: the protocol, the metrics, the target's visibility
 and the ROI entropy."""
+DEMO_CODE: tuple[str, ...] = ("demos/record.py", "demos/collection.py")
+"""Beside a task's module, its shared helpers (``tasks/_*.py``) and the sim layer (``sim/*.py``), what its demos
+depend on: the recorder and the collection (one env per seed)."""
 DIGITS = 12
-"""Hex digits of each version."""
+"""Hex digits of each version (the demos' `task_version` too)."""
+
+
+def code_only(source: str) -> str:
+    """The syntax tree of a module without its string statements (docstrings), as text."""
+    tree = ast.parse(source)
+    for node in ast.walk(tree):
+        if isinstance(getattr(node, "body", None), list):
+            node.body = [b for b in node.body if not (isinstance(b, ast.Expr) and isinstance(b.value, ast.Constant)
+                                                      and isinstance(b.value.value, str))] or [ast.Pass()]
+    return ast.dump(tree)
+
+
+def task_version(env_cls: type) -> str:
+    """Short hash of the code that determines a task's demos: its module, the task helpers it may share
+    (``ota_skill/tasks/_*.py``, e.g. the grill of both meat tasks), the recorder and the collection (`DEMO_CODE`)
+    and the sim layer.
+
+    The files are read afresh at every call, and only their code counts (not their paths): moving a file, or
+    editing documentation, does not invalidate cached demos.
+    """
+    sources = [Path(inspect.getsourcefile(env_cls)), *(PACKAGE_ROOT / part for part in DEMO_CODE)]
+    sources += sorted((PACKAGE_ROOT / "tasks").glob("_[!_]*.py"))
+    sources += sorted((PACKAGE_ROOT / "sim").glob("*.py"))
+    h = hashlib.sha256()
+    for path in sources:
+        h.update(code_only(path.read_text()).encode())
+    return h.hexdigest()[:DIGITS]
 
 
 def source_files(parts: tuple[str, ...], root: Path | None = None) -> list[Path]:
@@ -50,7 +81,7 @@ def _file_code(path: Path) -> str:
     As `leaderboard.rows._git_commit` does, so that an edit made while a long bench runs does not relabel the
     runs of the code that was loaded (the modules are imported before the first version is taken).
     """
-    return _code_only(path.read_text())
+    return code_only(path.read_text())
 
 
 def code_version(parts: tuple[str, ...], extra: str = "", root: Path | None = None) -> str:

@@ -23,9 +23,10 @@ import torch
 
 from ota_skill import tasks
 from ota_skill.demos.collection import collect
-from ota_skill.demos.storage import DEFAULT_ROOT, DemoStore, task_version
+from ota_skill.demos.storage import DEFAULT_ROOT, DemoStore
 from ota_skill.evaluation.evaluator import roi_entropy_of
 from ota_skill.utils.files import atomic_write
+from ota_skill.versions import task_version
 
 FIXED = ("front", "overhead", "wrist")
 """The RLBench default cameras compared with the demo viewpoint."""

@@ -5,7 +5,7 @@ import numpy as np
 import pytest
 import torch
 
-from ota_skill.demos import DemoStore, record_episode
+from ota_skill.demos import DemoStore, record_demo
 from ota_skill.demos.__main__ import main as demos_main
 from ota_skill.demos.record import STAGES, sweep
 
@@ -21,7 +21,7 @@ def test_sweep_moves_at_most_one_step_and_excludes_the_goal():
 @pytest.fixture(scope="module")
 def recorded(make_env):
     env = make_env("press_switch", render_backend="cpu")
-    return record_episode(env, "press_switch", seed=4)
+    return record_demo(env, "press_switch", seed=4)
 
 
 def test_recorded_demo_has_sweeps_and_keyframes(recorded):
@@ -106,11 +106,11 @@ def test_cli_rejects_an_unknown_task(capsys):
 
 
 def test_task_version_ignores_docstrings_but_not_code():
-    from ota_skill.demos.storage import _code_only
+    from ota_skill.versions import code_only
     a = 'def f():\n    """Doc."""\n    X = 1\n    """Attribute doc."""\n    return X\n'
     b = 'def f():\n    """Other doc."""\n    X = 1\n    return X\n'
     c = 'def f():\n    X = 2\n    return X\n'
-    assert _code_only(a) == _code_only(b) != _code_only(c)
+    assert code_only(a) == code_only(b) != code_only(c)
 
 
 def test_task_version_covers_shared_task_helpers(monkeypatch):
@@ -118,7 +118,7 @@ def test_task_version_covers_shared_task_helpers(monkeypatch):
     from pathlib import Path
 
     import ota_skill.tasks as tasks
-    from ota_skill.demos.storage import task_version
+    from ota_skill.versions import task_version
     grill = Path(tasks.__file__).parent / "_grill.py"
     before = task_version(tasks.env_class("meat_off_grill"))
     original = Path.read_text

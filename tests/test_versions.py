@@ -14,8 +14,9 @@ CONFIG = load_method("ours").to_dict()
 
 
 def package_copy(root: Path, edit: tuple[str, str, str] | None = None) -> Path:
-    """A copy of the versioned parts of the package under `root`; `edit` = (file, old, new) replaces text once."""
-    for part in {*versions.TRAINING_CODE, *versions.EVALUATION_CODE}:
+    """A copy of the versioned parts of the package under `root` (the demos' too: the task helpers and the sim layer
+    with `DEMO_CODE`); `edit` = (file, old, new) replaces text once."""
+    for part in {*versions.TRAINING_CODE, *versions.EVALUATION_CODE, *versions.DEMO_CODE, "tasks", "sim"}:
         src = versions.PACKAGE_ROOT / part
         if src.is_dir():
             shutil.copytree(src, root / part, ignore=shutil.ignore_patterns("__pycache__"))

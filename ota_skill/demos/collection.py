@@ -12,8 +12,10 @@ import time
 
 from ota_skill import tasks
 
-from .record import record_episode
-from .storage import DEFAULT_ROOT, DemoStore, task_version
+from ota_skill.versions import task_version
+
+from .record import record_demo
+from .storage import DEFAULT_ROOT, DemoStore
 
 
 def collect(task: str, episodes: int, first_seed: int = 0, root=DEFAULT_ROOT, force: bool = False,
@@ -28,7 +30,7 @@ def collect(task: str, episodes: int, first_seed: int = 0, root=DEFAULT_ROOT, fo
             ep, how = store.read(seed), "cached"
         else:
             env = tasks.make(task, render_backend="cpu")
-            ep, how = record_episode(env, task, seed), "recorded"
+            ep, how = record_demo(env, task, seed), "recorded"
             env.close()
             store.write(ep)
         ok += ep.success

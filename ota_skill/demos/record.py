@@ -81,7 +81,7 @@ def sweep(start: torch.Tensor, goal: torch.Tensor, step: float = SWEEP_STEP) -> 
     return [start + (goal - start) * (k / n) for k in range(1, n)]
 
 
-def record_episode(env, task: str, seed: int, sweep_step: float = SWEEP_STEP,
+def record_demo(env, task: str, seed: int, sweep_step: float = SWEEP_STEP,
                    motion_every: int = MOTION_EVERY) -> DemoEpisode:
     """Run the task's scripted demo on a fresh seeded episode (num_envs = 1) and record it."""
     base: ActiveCameraEnv = env.unwrapped

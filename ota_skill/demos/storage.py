@@ -10,9 +10,6 @@ so the cache remembers it and it is never read as a success.
 
 from __future__ import annotations
 
-import ast
-import hashlib
-import inspect
 import os
 from pathlib import Path
 
@@ -27,37 +24,6 @@ FRAME_FIELDS = tuple(Frame.__dataclass_fields__)
 """Per-frame datasets, in Frame's order."""
 DEFAULT_ROOT = Path(os.environ.get("OTA_DEMO_DIR", "demos_cache"))
 """Where demos live unless told otherwise (env var OTA_DEMO_DIR)."""
-
-
-def task_version(env_cls: type) -> str:
-    """Short hash of the code that determines a task's demos: its module, the task helpers it may share
-    (``ota_skill/tasks/_*.py``, e.g. the grill of both meat tasks), the sim layer, the recorder and the
-    collection (one env per seed).
-
-    The hash is taken over the syntax trees without docstrings, so editing documentation does
-    not invalidate cached demos.
-    """
-    import ota_skill.sim as sim
-    import ota_skill.tasks as task_package
-    from . import collection, record
-
-    h = hashlib.sha256()
-    sources = [inspect.getsourcefile(env_cls), inspect.getsourcefile(record), inspect.getsourcefile(collection)]
-    sources += sorted(str(p) for p in Path(inspect.getsourcefile(task_package)).parent.glob("_[!_]*.py"))
-    sources += sorted(str(p) for p in Path(inspect.getsourcefile(sim)).parent.glob("*.py"))
-    for path in sources:
-        h.update(_code_only(Path(path).read_text()).encode())
-    return h.hexdigest()[:12]
-
-
-def _code_only(source: str) -> str:
-    """The syntax tree of a module without its string statements (docstrings), as text."""
-    tree = ast.parse(source)
-    for node in ast.walk(tree):
-        if isinstance(getattr(node, "body", None), list):
-            node.body = [b for b in node.body if not (isinstance(b, ast.Expr) and isinstance(b.value, ast.Constant)
-                                                      and isinstance(b.value.value, str))] or [ast.Pass()]
-    return ast.dump(tree)
 
 
 class DemoStore:
