@@ -4,7 +4,7 @@ Run: python3 benchmarks/learning_curve.py [--task press_switch] [--method ours] 
      [--every 250] [--episodes 10]
 Trains with the `quick` settings (width 8, batch 8, 4x learning rates, its replay and demo sampling) but `--updates`
 updates, and after every `--every` updates scores the greedy layers on the keyframe actions of
-held-out demo seeds (`train.keyframe_accuracy`, seeds 30-39 by default: the demos are 0-29; each score also
+held-out demo seeds (`training.accuracy.keyframe_accuracy`, seeds 30-39 by default: the demos are 0-29; each score also
 for the final waypoint and the others apart, `<layer>/final/...` and `<layer>/other/...`, so a curve shows
 where value stops) and,
 with `--episodes N`, runs N episodes of the benchmark's evaluation protocol (the env seeds of `--seed`):
@@ -25,9 +25,13 @@ import time
 from dataclasses import fields, replace
 from pathlib import Path
 
-from ota_skill import train
+from ota_skill.agents.stack import load_policy
+from ota_skill.demos.storage import DEFAULT_ROOT
 from ota_skill.evaluation import evaluator, metrics
 from ota_skill.agents.methods import MethodConfig
+from ota_skill.training.accuracy import keyframe_accuracy
+from ota_skill.training.profiles import PROFILES
+from ota_skill.training.trainer import train
 from ota_skill.utils.files import atomic_write_text
 
 
@@ -40,7 +44,7 @@ def main() -> None:
     p.add_argument("--every", type=int, default=250, help="updates between accuracy checks")
     p.add_argument("--heldout", default="30-39", metavar="A-B", help="demo seeds to score")
     p.add_argument("--run-dir", default="runs/learning_curve")
-    p.add_argument("--demo-dir", default=str(train.DEFAULT_ROOT))
+    p.add_argument("--demo-dir", default=str(DEFAULT_ROOT))
     p.add_argument("--episodes", type=int, default=0,
                    help="also run this many episodes of the evaluation protocol at every check (bench seeds)")
     p.add_argument("--set", nargs="*", default=[], metavar="FIELD=VALUE",
@@ -57,7 +61,7 @@ def main() -> None:
         values = {k: json.loads(v) for k, v in sets.items()}
     except json.JSONDecodeError as e:
         p.error(f"--set values must be JSON: {e}")
-    quick = train.PROFILES["quick"]
+    quick = PROFILES["quick"]
     seed_tag = [f"seed{args.seed}"] if args.seed else []
     name = "-".join([f"quick-{args.updates}", *(f"{k}{v}" for k, v in sets.items()), *seed_tag])
     profile = replace(quick, name=name, overrides={**quick.overrides, "updates": args.updates, **values},
@@ -68,15 +72,15 @@ def main() -> None:
     def score(event: str, counters: dict) -> None:
         if event != "checkpoint":
             return
-        policy = train.load_policy(run_dir)
-        acc = train.keyframe_accuracy(policy, args.task, list(range(lo, hi + 1)), args.demo_dir)
+        policy = load_policy(run_dir)
+        acc = keyframe_accuracy(policy, args.task, list(range(lo, hi + 1)), args.demo_dir)
         if args.episodes:
             summary = metrics.summarise(evaluator.evaluate(policy, args.task, args.seed, args.episodes))
             acc.update({f"eval/{k}": summary[k] for k in ("sr", "el", "ef", "to")})
         curve.append({"updates": counters["updates"], "wall_s": round(time.time() - began, 1), **acc})
         print(json.dumps(curve[-1]), flush=True)
 
-    train.train(args.task, args.method, args.seed, profile, run_dir, demo_root=args.demo_dir, progress=False,
+    train(args.task, args.method, args.seed, profile, run_dir, demo_root=args.demo_dir, progress=False,
                 callback=score)
     atomic_write_text(run_dir.parent / f"{run_dir.name}.curve.json", json.dumps(curve, indent=1))
 

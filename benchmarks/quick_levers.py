@@ -1,7 +1,7 @@
 """What each of quick's departures from the released TD settings buys, measured side by side.
 
 Run: python3 benchmarks/quick_levers.py [--tasks press_switch open_drawer unplug_charger] [--out benchmarks/results]
-Trains Ours at quick's scale (`ota_skill.profiles`) once per variant and task, seed 0, with the variant's TD
+Trains Ours at quick's scale (`ota_skill.training.profiles`) once per variant and task, seed 0, with the variant's TD
 settings, then scores the last checkpoint as `benchmarks/learning_curve.py` does: held-out keyframe accuracy
 (demo seeds 30-39; each layer's position within one voxel, for the final waypoint and the others apart) and
 10 episodes of the benchmark's protocol (its seed-0 env seeds). Variants, each adding one change:
@@ -65,10 +65,11 @@ def strict_evaluation(task: str, run_dir: Path) -> dict:
     """SR and EF of a trained run under the old executor rule (``strict_execution=True``), same episodes."""
     import torch
 
-    from ota_skill import tasks, train
+    from ota_skill import tasks
+    from ota_skill.agents.stack import load_policy
     from ota_skill.evaluation import evaluator, metrics
     torch.set_num_threads(1)
-    policy = train.load_policy(run_dir)
+    policy = load_policy(run_dir)
     env = tasks.make(task, camera_set=policy.camera_set, render_backend="cpu", strict_execution=True)
     summary = metrics.summarise(evaluator.evaluate(policy, task, 0, 10, env=env))
     env.close()
@@ -82,7 +83,7 @@ def main() -> None:
     p.add_argument("--runs", default="runs/quick_levers", help="root of the training runs")
     p.add_argument("--out", default=str(HERE / "results"), help="folder of quick_levers.csv")
     args = p.parse_args()
-    from ota_skill.profiles import PROFILES
+    from ota_skill.training.profiles import PROFILES
     updates = args.updates or PROFILES["quick"].overrides["updates"]
     jobs = [(t, v) for t in args.tasks for v in VARIANTS]
     with ThreadPoolExecutor(max_workers=2) as pool:

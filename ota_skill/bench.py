@@ -1,6 +1,6 @@
 """``python -m ota_skill.bench --all``: train (or reuse) every method on every task, evaluate, write the leaderboard.
 
-Every (method, task, seed) run is trained with ``ota_skill.train`` under one profile,
+Every (method, task, seed) run is trained with ``ota_skill.training.trainer`` under one profile,
 evaluated under the fixed protocol of ``ota_skill.evaluation.evaluator`` and written as one row of
 ``leaderboard/results.csv``, its chosen viewpoints and its per-episode records
 (``leaderboard/episodes/<profile>/<run_id>.jsonl``, `ota_skill.evaluation.episodes`); then the tables and figures
@@ -39,7 +39,7 @@ from tqdm import tqdm
 
 from ota_skill import __version__, leaderboard, tasks
 from ota_skill.evaluation import episodes
-from ota_skill.profiles import PROFILES, get_profile
+from ota_skill.training.profiles import PROFILES, get_profile
 from ota_skill.evaluation.evaluator import evaluate
 from ota_skill.evaluation.metrics import EpisodeRecord, summarise
 from ota_skill.names import KNOWN_METHODS, METHODS, TASKS
@@ -52,7 +52,7 @@ Recorded = list[tuple[list[EpisodeRecord], str]]
 @functools.cache
 def _run_config(task: str, method: str, seed: int, profile: str) -> dict:
     """`train.run_config`, once per process: in the process that trains and evaluates (a Ray worker, too)."""
-    from ota_skill.train import run_config
+    from ota_skill.training.config import run_config
     return run_config(task, method, seed, profile)
 
 
@@ -104,7 +104,7 @@ def trained(run: Run, run_dir: Path) -> bool:
     is moved aside to `<dir>.stale` (replacing an older one), with a line that says what differs, so
     the run trains afresh.
     """
-    from ota_skill.train import CHECKPOINT, read_checkpoint
+    from ota_skill.agents.checkpoint import CHECKPOINT, read_checkpoint
     if not (run_dir / CHECKPOINT).exists():
         return False
     saved, current = json.loads((run_dir / "config.json").read_text()), run.config
@@ -131,7 +131,9 @@ def differences(saved: dict, current: dict) -> str:
 def execute(run: Run, runs_root: str, use_wandb: bool = False,
             video: bool = False) -> tuple[list[dict], list[dict], Recorded]:
     """Train (or resume / reuse) and evaluate one run; returns its results and viewpoint rows and its records."""
-    from ota_skill.train import load_policy, resolve, train
+    from ota_skill.agents.stack import load_policy
+    from ota_skill.training.config import resolve
+    from ota_skill.training.trainer import train
     run_dir = run.run_dir(Path(runs_root))
     if not trained(run, run_dir):
         train(run.task, run.method, run.seed, run.profile, run_dir, resume=True, use_wandb=use_wandb, progress=False)

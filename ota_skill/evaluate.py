@@ -15,11 +15,11 @@ import sys
 from pathlib import Path
 
 from ota_skill import tasks
+from ota_skill.agents.stack import load_policy
 from ota_skill.evaluation import episodes as episode_files
 from ota_skill.evaluation.evaluator import evaluate
 from ota_skill.evaluation.metrics import LOOKING, METRICS, summarise
 from ota_skill.submissions import SubmissionError, build_policy, read_manifest
-from ota_skill.train import load_policy
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -158,7 +158,7 @@ def check_profile(gpu: bool, updates: int):
     """The profile of the check's training run: `paper` (GPU) or `smoke` (CPU) for `updates` updates and few demos."""
     from dataclasses import replace
 
-    from ota_skill.train import get_profile
+    from ota_skill.training.profiles import get_profile
 
     base = get_profile("paper" if gpu else "smoke")
     return replace(base, name=f"{base.name}-check", overrides={**base.overrides, "updates": updates},
@@ -169,7 +169,8 @@ def part_training(gpu: bool, updates: int, demo_dir: str) -> dict:
     """Train `METHOD` on `TASK` for `updates` updates; wall time per update after the first, setup and totals."""
     import torch
 
-    from ota_skill.train import resolve, train
+    from ota_skill.training.config import resolve
+    from ota_skill.training.trainer import train
 
     profile = check_profile(gpu, updates)
     stamps: list[float] = []
@@ -204,7 +205,7 @@ def part_agents(gpu: bool, repo: str) -> dict:
 
     import torch
 
-    from ota_skill.train import resolve
+    from ota_skill.training.config import resolve
 
     spec = importlib.util.spec_from_file_location("bench_agents", Path(repo) / "benchmarks" / "bench_agents.py")
     module = importlib.util.module_from_spec(spec)
@@ -225,7 +226,7 @@ def part_evaluation(gpu: bool, num_envs: int, episodes: int) -> dict:
 
     from ota_skill.agents.stack import Stack, TrainedPolicy
     from ota_skill.evaluation.evaluator import evaluate
-    from ota_skill.train import resolve
+    from ota_skill.training.config import resolve
 
     torch.manual_seed(0)
     stack = Stack(resolve(METHOD, check_profile(gpu, 1)))

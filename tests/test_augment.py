@@ -87,14 +87,15 @@ def test_bad_layout_is_rejected():
 
 @pytest.fixture(scope="module")
 def press_switch_demo():
-    from ota_skill.train import demo_episodes
+    from ota_skill.training.demo_replay import demo_episodes
 
     return demo_episodes("press_switch", 1)[0]
 
 
 def test_demo_rows_of_a_recorded_demo(press_switch_demo):
     from ota_skill.agents.stack import Stack
-    from ota_skill.train import augment_config, resolve
+    from ota_skill.training.config import resolve
+    from ota_skill.training.demo_replay import augment_config
 
     cfg = resolve("ours", "smoke")
     stack = Stack(cfg)

@@ -7,7 +7,7 @@ import shutil
 import pytest
 
 from ota_skill import bench, episodes, versions
-from ota_skill import train as train_module
+from ota_skill.training import config as training_config
 from ota_skill.bench import Run, trained
 from ota_skill.bench import main as bench_main
 from ota_skill.leaderboard import read_results, read_viewpoints
@@ -112,7 +112,7 @@ def test_a_training_code_change_is_reported_and_retrains_the_run(c2f_copy, monke
     run, run_dir, args = c2f_copy
     old_row = c2f_row(args)
     assert old_row.code_version == run.code_version()
-    monkeypatch.setattr(train_module, "training_version", lambda config: "feedc0de0000")  # as if agents/ changed
+    monkeypatch.setattr(training_config, "training_version", lambda config: "feedc0de0000")  # as if agents/ changed
     assert bench_main(args) == 0
     out = capsys.readouterr().out
     old_training = old_row.code_version.split(".")[0]

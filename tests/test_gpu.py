@@ -90,8 +90,9 @@ def test_training_collects_online_episodes_from_parallel_envs(tmp_path):
     import json
     from dataclasses import replace
 
-    from ota_skill.profiles import get_profile
-    from ota_skill.train import read_checkpoint, train
+    from ota_skill.agents.checkpoint import read_checkpoint
+    from ota_skill.training.profiles import get_profile
+    from ota_skill.training.trainer import train
     smoke = get_profile("smoke")
     profile = replace(smoke, overrides={**smoke.overrides, "updates": 12, "replay_ratio": 4}, num_envs=N)
     run_dir = train("press_switch", "ours", 0, profile, tmp_path / "run", progress=False, demo_root=tmp_path / "demos")

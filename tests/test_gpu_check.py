@@ -9,7 +9,7 @@ import time
 import pytest
 
 from ota_skill import gpu_check, gpu_parts
-from ota_skill.train import resolve
+from ota_skill.training.config import resolve
 
 LAVAPIPE = ("GPU: llvmpipe (LLVM 15.0.6, 256 bits)\n  Supported: 1\n  Present:   0\n  cudaId:    -1\n  rayTrace:  1\n"
             "  cudaMode   -1\n")

@@ -1,14 +1,14 @@
-"""Training profiles: one home (`ota_skill.profiles`), overrides of real config fields, and what each changes
+"""Training profiles: one home (`ota_skill.training.profiles`), overrides of real config fields, and what each changes
 against the released settings written where the leaderboard shows its budget."""
 
 from dataclasses import fields
 
 import pandas as pd
 
-from ota_skill import profiles
+from ota_skill.training import profiles
 from ota_skill.agents.methods import MethodConfig, load_method
 from ota_skill.leaderboard import tables
-from ota_skill.train import resolve
+from ota_skill.training.config import resolve
 
 
 def test_overrides_name_method_config_fields():

@@ -13,7 +13,12 @@ from ota_skill import names
 from ota_skill.agents.methods import BASELINES_DIR, LATER_FIELDS, MethodConfig, load_method
 from ota_skill.agents.stack import Stack, TrainedPolicy, bc_loss
 from ota_skill.sim.active_env import Phase
-from ota_skill.train import CHECKPOINT, PROFILES, load_policy, main, read_checkpoint, resolve, run_config, train
+from ota_skill.agents.checkpoint import CHECKPOINT, read_checkpoint
+from ota_skill.agents.stack import load_policy
+from ota_skill.train import main
+from ota_skill.training.config import resolve, run_config
+from ota_skill.training.profiles import PROFILES
+from ota_skill.training.trainer import train
 
 TASK = "press_switch"
 
@@ -154,7 +159,7 @@ def test_smoke_training_leaves_a_loadable_run(method, tmp_path, ours_run):
 
 
 def test_policy_drives_the_env(ours_run, make_env):
-    from ota_skill.train import TRAIN_OBS_MODE
+    from ota_skill.training.envs import TRAIN_OBS_MODE
 
     policy = load_policy(ours_run)
     env = make_env(TASK, camera_set=policy.camera_set, obs_mode=TRAIN_OBS_MODE, render_backend="cpu")
@@ -166,7 +171,7 @@ def test_policy_drives_the_env(ours_run, make_env):
 
 
 def test_rotation_error_known_answers():
-    from ota_skill.train import rotation_error_deg
+    from ota_skill.training.accuracy import rotation_error_deg
     a = torch.tensor([[0, 36, 0], [0, 36, 0], [0, 36, 0], [10, 18, 0]])
     b = torch.tensor([[0, 36, 0], [0, 36, 1], [0, 36, 36], [10, 18, 0]])
     assert torch.allclose(rotation_error_deg(a, b, 5.0), torch.tensor([0.0, 5.0, 180.0, 0.0], dtype=torch.float64),
@@ -174,7 +179,7 @@ def test_rotation_error_known_answers():
 
 
 def test_keyframe_accuracy_scores_every_layer_and_waypoint_group(ours_run):
-    from ota_skill.train import keyframe_accuracy
+    from ota_skill.training.accuracy import keyframe_accuracy
     out = keyframe_accuracy(load_policy(ours_run), TASK, [0, 1])
     assert out["transitions"] == out["transitions/final"] + out["transitions/other"] > 0
     for key in ("nbv/voxel_within_1", "nbp/voxel_within_1", "nbp/rotation", "nbp/gripper",

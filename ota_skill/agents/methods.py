@@ -14,7 +14,7 @@ switches (paper Sec. V-B; docs/method.md section 9):
 A JSON file may name another method under `"extends"` and list only what differs, so each number
 is written once (in `ours.json`). Ablations (`names.ABLATIONS`) and demo-count variants
 (`names.DEMO_VARIANTS`) without a file of their own are derived from `ours`. Field values are at the
-paper's scale; a training profile (`ota_skill.profiles`) overrides the scale fields.
+paper's scale; a training profile (`ota_skill.training.profiles`) overrides the scale fields.
 """
 
 from __future__ import annotations

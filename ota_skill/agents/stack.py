@@ -8,11 +8,13 @@ into one world point cloud and builds the 12-d proprio vector. `act` answers the
 (`obs["extra"]["phase"]`): a viewpoint (N, 2) in observe, a pose (N, 8) in act; the replay fields of
 the current step accumulate in `step_rows`. `update` is the double-DQN update of both layers (`td`)
 or the cross-entropy of their Q-maps and heads against the demo actions (`bc`, `bc_loss`).
-`TrainedPolicy` is the evaluation-facing face (it implements `ota_skill.evaluation.evaluator.Policy`): `reset`, `observe(obs) -> view`, `act(obs) -> pose`, `roi`.
+`TrainedPolicy` is the evaluation-facing face (it implements `ota_skill.evaluation.evaluator.Policy`): `reset`, `observe(obs) -> view`, `act(obs) -> pose`, `roi`;
+`load_policy(run_dir)` builds it from a training run's config and checkpoint, without the trainer.
 """
 
 from __future__ import annotations
 
+import json
 from collections.abc import Mapping
 from dataclasses import replace
 from pathlib import Path
@@ -23,6 +25,7 @@ from safetensors.torch import load_file, save_file
 
 from ota_skill.agents import losses
 from ota_skill.agents.base import ActResult, Agent
+from ota_skill.agents.checkpoint import read_checkpoint
 from ota_skill.agents.discretise import normalise_viewpoint
 from ota_skill.agents.methods import MethodConfig
 from ota_skill.agents.nbp import NBPAgent, NBPConfig
@@ -253,3 +256,20 @@ class TrainedPolicy:
         if got != phase:
             raise RuntimeError(f"the observation is from the {Phase(got).name.lower()} phase, "
                                f"this call needs the {phase.name.lower()} phase")
+
+
+def default_device() -> str:
+    """CUDA when available, else CPU."""
+    return "cuda" if torch.cuda.is_available() else "cpu"
+
+
+def load_policy(run_dir: str | Path, device: str | None = None) -> TrainedPolicy:
+    """The greedy `TrainedPolicy` of a trained run (its last checkpoint), for the evaluation protocol."""
+    run_dir = Path(run_dir)
+    resolved = json.loads((run_dir / "config.json").read_text())
+    stack = Stack(MethodConfig.from_dict(resolved["config"]))
+    stack.build(training=False, device=device or default_device())
+    tensors, meta = read_checkpoint(run_dir)
+    stack.load_state_dict({k: v for k, v in tensors.items() if ".online." in k})
+    return TrainedPolicy(stack, {k: resolved[k] for k in ("task", "method", "seed", "profile")}
+                  | {"updates": meta["updates"], "finished": bool(meta.get("finished"))})

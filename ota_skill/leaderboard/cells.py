@@ -6,7 +6,7 @@ from dataclasses import dataclass
 import numpy as np
 import pandas as pd
 
-from ota_skill import profiles
+from ota_skill.training import profiles
 from ota_skill.evaluation.intervals import bootstrap_interval
 from ota_skill.leaderboard.display import SHORT_MARK, estimate
 from ota_skill.evaluation.metrics import EpisodeRecord, episode_values

@@ -4,7 +4,7 @@ from dataclasses import dataclass
 
 import pandas as pd
 
-from ota_skill import profiles
+from ota_skill.training import profiles
 from ota_skill.leaderboard.display import SUBMISSION_MARK, markdown_table
 from ota_skill.evaluation.metrics import LOOKING, METRICS
 from ota_skill.protocol import MAX_STEPS

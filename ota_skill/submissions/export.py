@@ -4,7 +4,7 @@ The folder gets the run's greedy weights (the online networks of its last checkp
 ``weights.safetensors``, ``run.json`` (the run's resolved method config, task, seed, profile and
 updates) and a small ``policy.py`` (`POLICY_CODE`) that rebuilds the policy through the package's public
 API (`ota_skill.agents.methods.MethodConfig`, `ota_skill.agents.stack.Stack` and `TrainedPolicy`), as
-`ota_skill.train.load_policy` does; then the manifest: one task, the run's camera set, not privileged.
+`ota_skill.agents.stack.load_policy` does; then the manifest: one task, the run's camera set, not privileged.
 The folder is written beside its final place and renamed there, so nothing half-written is left.
 """
 
@@ -18,6 +18,7 @@ from pathlib import Path
 
 from safetensors.torch import save_file
 
+from ota_skill.agents.checkpoint import CHECKPOINT, read_checkpoint
 from ota_skill.utils.files import atomic_write_text
 from ota_skill.submissions.errors import SubmissionError
 from ota_skill.submissions.manifest import MANIFEST, read_manifest, taken
@@ -25,7 +26,7 @@ from ota_skill.submissions.manifest import MANIFEST, read_manifest, taken
 POLICY_CODE = '''"""An ota-skill training run exported as a submission (`python3 -m ota_skill.submissions export`).
 
 It rebuilds the run's greedy policy from `run.json` (the resolved method config) and the weights, as
-`ota_skill.train.load_policy` does, on the CPU.
+`ota_skill.agents.stack.load_policy` does, on the CPU.
 """
 
 import json
@@ -57,7 +58,6 @@ ONLINE = ".online."
 def export(run_dir: str | Path, folder: str | Path, name: str | None = None,
            authors: list[str] | None = None) -> Path:
     """Package a finished training run as a submission folder (which must not exist yet); returns it."""
-    from ota_skill.train import CHECKPOINT, read_checkpoint
     run_dir, folder = Path(run_dir), Path(folder)
     if not (run_dir / "config.json").is_file() or not (run_dir / CHECKPOINT).is_file():
         raise SubmissionError(f"{run_dir}: no config.json and {CHECKPOINT}; pass a run directory that "

@@ -1,7 +1,7 @@
 """An ota-skill training run exported as a submission (`python3 -m ota_skill.submissions export`).
 
 It rebuilds the run's greedy policy from `run.json` (the resolved method config) and the weights, as
-`ota_skill.train.load_policy` does, on the CPU.
+`ota_skill.agents.stack.load_policy` does, on the CPU.
 """
 
 import json
