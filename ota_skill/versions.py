@@ -6,7 +6,7 @@ changes no version; this module imports nothing of the package, so every layer c
 - `task_version(env_cls)`: the code behind a task's demos (`DEMO_CODE`: its module, the shared task helpers,
   the recorder, the collection and the sim layer); the demo cache is keyed by it (`ota_skill.demos`).
 - `training_version(config)`: `TRAINING_CODE` plus the resolved method config; a run directory's
-  ``config.json`` records it (`train.run_config`), and `bench` retrains a run trained under another.
+  ``config.json`` records it (`training.config.run_config`), and `bench` retrains a run trained under another.
 - `evaluation_version()`: `EVALUATION_CODE`; a change re-evaluates finished runs without retraining.
 - `row_version(training)`: what a results row records, ``<training>.<evaluation>``.
 """
@@ -22,8 +22,10 @@ from pathlib import Path
 
 PACKAGE_ROOT = Path(__file__).resolve().parent
 """The `ota_skill` package folder, which the module lists below are relative to."""
-TRAINING_CODE: tuple[str, ...] = ("agents", "train.py", "vision")
-"""What a training run depends on beyond its demos: the agents, the trainer and the perception."""
+TRAINING_CODE: tuple[str, ...] = ("agents", "training/trainer.py", "training/config.py", "training/envs.py",
+                                   "training/demo_replay.py", "training/log.py", "training/accuracy.py", "vision")
+"""What a training run depends on beyond its demos: the agents, the training modules (not `training.profiles`: a
+profile's effect is in the resolved config) and the perception."""
 EVALUATION_CODE: tuple[str, ...] = ("protocol.py", "evaluation/evaluator.py", "evaluation/metrics.py",
                                      "evaluation/visibility.py", "vision")
 """What a results row depends on beyond the trained policy: the protocol, the metrics, the target's visibility

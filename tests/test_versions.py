@@ -43,7 +43,7 @@ def test_copies_hash_like_the_package(original):
 
 @pytest.mark.parametrize("file, old, new", [
     ("agents/losses.py", '"""', '"""Edited: this sentence changes no code.\n\n'),  # the module docstring
-    ("train.py", '    """Train `method` on `task`', '    """Trains `method` on `task`'),  # a function docstring
+    ("training/trainer.py", '    """Train `method` on `task`', '    """Trains `method` on `task`'),  # a function docstring
     ("agents/replay.py", "\nimport", "\n# a comment\nimport"),
 ])
 def test_documentation_edits_change_no_version(original, tmp_path, file, old, new):
