@@ -6,10 +6,12 @@ import shutil
 
 import pytest
 
-from ota_skill import bench, episodes, versions
-from ota_skill.training import config as training_config
-from ota_skill.bench import Run, trained
+from ota_skill import versions
 from ota_skill.bench import main as bench_main
+from ota_skill.benchmark import grid
+from ota_skill.benchmark.grid import Run, is_finished, set_aside_if_stale
+from ota_skill.evaluation import episodes
+from ota_skill.training import config as training_config
 from ota_skill.leaderboard import read_results, read_viewpoints
 
 METHODS = "ours,c2f_front,random_active"
@@ -78,13 +80,15 @@ def test_a_run_trained_under_another_task_version_is_set_aside_not_reused(smoke_
     run = Run("c2f_front", "press_switch", 0, "smoke", 1)
     fresh = tmp_path / "fresh"
     shutil.copytree(run.run_dir(root / "runs"), fresh)
-    assert trained(run, fresh)
+    set_aside_if_stale(run, fresh)
+    assert is_finished(fresh)
     old = tmp_path / "old"
     shutil.copytree(fresh, old)
     config = json.loads((old / "config.json").read_text())
     config["demo_version"] = "0" * 12  # as if the task's code changed after training
     (old / "config.json").write_text(json.dumps(config))
-    assert not trained(run, old)
+    set_aside_if_stale(run, old)
+    assert not is_finished(old)
     assert not old.exists() and (tmp_path / "old.stale" / "checkpoint.safetensors").exists()
 
 
@@ -96,7 +100,7 @@ def c2f_copy(smoke_bench, tmp_path, monkeypatch):
     shutil.copytree(run.run_dir(root / "runs"), run.run_dir(tmp_path / "runs"))
     (tmp_path / "lb").mkdir()
     shutil.copy(root / "lb" / "results.csv", tmp_path / "lb" / "results.csv")
-    monkeypatch.setattr(bench, "_run_config", bench._run_config.__wrapped__)
+    monkeypatch.setattr(grid, "_run_config", grid._run_config.__wrapped__)
     args = ["--tasks", "press_switch", "--methods", "c2f_front", "--profile", "smoke", "--seeds", "1", "--episodes", "1",
             "--results", str(tmp_path / "lb" / "results.csv"), "--runs", str(tmp_path / "runs")]
     return run, run.run_dir(tmp_path / "runs"), args
@@ -139,13 +143,13 @@ def test_an_evaluation_code_change_re_evaluates_without_retraining(c2f_copy, mon
     assert not episodes.records_path(results, "smoke", old_id).exists()  # the replaced row's records are gone
 
 
-def test_the_cli_runs_the_importable_module(monkeypatch):
-    """`python -m ota_skill.bench` must define its runs in `ota_skill.bench` (Ray workers unpickle them there)."""
+def test_the_cli_hands_ray_runs_of_an_importable_module():
+    """`python -m ota_skill.bench` runs as `__main__`; what Ray pickles for its workers (`execute`, `Run`) is defined
+    in `ota_skill.benchmark.grid`, which they can import."""
+    import pickle
     import runpy
 
-    import ota_skill.bench as bench
-    called = []
-    monkeypatch.setattr(bench, "main", lambda argv=None: called.append(bench) or 0)
-    with pytest.raises(SystemExit) as end:
-        runpy.run_module("ota_skill.bench", run_name="__main__")
-    assert end.value.code == 0 and called == [bench]
+    cli = runpy.run_module("ota_skill.bench", run_name="ota_skill_bench_cli")  # the command's code, main not called
+    assert cli["run_all"] is grid.run_all and grid.execute.__module__ == grid.Run.__module__ == "ota_skill.benchmark.grid"
+    run = Run("ours", "press_switch", 0, "smoke", 1)
+    assert pickle.loads(pickle.dumps((grid.execute, run))) == (grid.execute, run)

@@ -7,7 +7,8 @@ from pathlib import Path
 
 import pytest
 
-from ota_skill import bench, versions
+from ota_skill import versions
+from ota_skill.benchmark import grid
 from ota_skill.agents.methods import load_method
 
 CONFIG = load_method("ours").to_dict()
@@ -72,11 +73,11 @@ def test_a_perception_edit_changes_both_and_a_config_change_the_training_version
 
 
 def test_a_changed_agent_file_changes_the_run_id_and_row_version(original, tmp_path, monkeypatch):
-    run = bench.Run("ours", "press_switch", 0, "smoke", 1)
+    run = grid.Run("ours", "press_switch", 0, "smoke", 1)
     before = run.run_id(), run.code_version()
     edited = package_copy(tmp_path, ("agents/network.py", "import torch", "import torch\nEXTRA = 1"))
     monkeypatch.setattr(versions, "PACKAGE_ROOT", edited)
-    monkeypatch.setattr(bench, "_run_config", bench._run_config.__wrapped__)  # no per-process cache
+    monkeypatch.setattr(grid, "_run_config", grid._run_config.__wrapped__)  # no per-process cache
     after = run.run_id(), run.code_version()
     assert after[0] != before[0] and after[1] != before[1]
     assert after[1].split(".")[1] == before[1].split(".")[1]  # the evaluation part stays

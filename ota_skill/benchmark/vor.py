@@ -1,4 +1,4 @@
-"""``python -m ota_skill.vor --task <name> | --all``: the paper's Viewpoint Occlusion Rate.
+"""The paper's Viewpoint Occlusion Rate (``python -m ota_skill.vor --task <name> | --all``).
 
 VOR of a viewpoint (paper Eq. 7) = (1/L) sum_l sum_k E^{l,k}: the ROI occupancy entropy at
 the k-th acting keyframe of demo l, seen from that viewpoint after the viewpoint stage. The
@@ -13,9 +13,7 @@ Writes ``<out>/vor.csv`` and the bar chart ``<out>/vor.png`` (the paper's Fig. 4
 
 from __future__ import annotations
 
-import argparse
 import io
-import sys
 from pathlib import Path
 
 import pandas as pd
@@ -81,29 +79,3 @@ def plot(vor: pd.DataFrame, path: Path) -> None:
     plt.savefig(buf, format="png", dpi=120)
     plt.close()
     atomic_write(path, lambda f: f.write(buf.getvalue()))
-
-
-def main(argv=None) -> int:
-    p = argparse.ArgumentParser(prog="python -m ota_skill.vor", description=__doc__.splitlines()[0])
-    which = p.add_mutually_exclusive_group(required=True)
-    which.add_argument("--task")
-    which.add_argument("--all", action="store_true")
-    p.add_argument("--demos", type=int, default=30, help="demonstrations per task (paper: 100; default 30)")
-    p.add_argument("--demo-dir", default=str(DEFAULT_ROOT))
-    p.add_argument("--out", default="tasks/vor", help="folder for vor.csv and vor.png")
-    args = p.parse_args(argv)
-    names = list(tasks.TASK_IDS) if args.all else [args.task]
-    try:
-        [tasks.env_id(n) for n in names]
-    except ValueError as e:
-        p.error(str(e))
-    vor = vor_table(pd.concat([keyframe_entropies(n, args.demos, args.demo_dir) for n in names]))
-    out = Path(args.out)
-    atomic_write(out / "vor.csv", lambda f: f.write(vor.to_csv(index=False).encode()))
-    plot(vor, out / "vor.png")
-    print(vor.pivot(index="task", columns="camera", values="normalised")[[*FIXED, "demo"]].round(3).to_string())
-    return 0
-
-
-if __name__ == "__main__":
-    sys.exit(main())
