@@ -8,7 +8,9 @@ import time
 
 import pytest
 
-from ota_skill import gpu_check, gpu_parts
+from ota_skill.gpu_check import check as gpu_check
+from ota_skill.gpu_check import measurements
+from ota_skill.gpu_check.__main__ import main as gpu_check_main
 from ota_skill.training.config import resolve
 
 LAVAPIPE = ("GPU: llvmpipe (LLVM 15.0.6, 256 bits)\n  Supported: 1\n  Present:   0\n  cudaId:    -1\n  rayTrace:  1\n"
@@ -21,7 +23,7 @@ NVIDIA = "GPU: NVIDIA H100 80GB HBM3\n  Supported: 1\n  Present:   1\n  cudaId: 
 @pytest.fixture(scope="module")
 def cpu_report(tmp_path_factory):
     out = tmp_path_factory.mktemp("gpu_check") / "report.json"
-    code = gpu_check.main(["--cpu", "--out", str(out)])
+    code = gpu_check_main(["--cpu", "--out", str(out)])
     return code, out
 
 
@@ -32,7 +34,7 @@ def test_cpu_mode_runs_every_part_and_writes_one_report(cpu_report):
     assert list(out.parent.iterdir()) == [out]  # written atomically: no temp file left
     parts = report["parts"]
     assert {k: v["status"] for k, v in parts.items()} == dict.fromkeys(
-        ["probe", "pytest_gpu", f"throughput/{gpu_parts.TASK}/1", f"throughput/{gpu_parts.YARDSTICK}/1", "training",
+        ["probe", "pytest_gpu", f"throughput/{measurements.TASK}/1", f"throughput/{measurements.YARDSTICK}/1", "training",
          "agents", "evaluation/1"], "ok")
     assert parts["probe"]["result"]["cpu_render"] and parts["probe"]["result"]["render_devices"]
     tests = parts["pytest_gpu"]["result"]
@@ -57,19 +59,19 @@ def test_cpu_mode_measures_throughput_against_pickcube_and_time_per_update(cpu_r
 
 
 def test_the_gpu_training_run_is_the_paper_scale_for_a_few_updates():
-    cfg = resolve(gpu_parts.METHOD, gpu_parts.check_profile(True, gpu_check.GPU_UPDATES))
-    paper = resolve(gpu_parts.METHOD, "paper")
+    cfg = resolve(measurements.METHOD, measurements.check_profile(True, gpu_check.GPU_UPDATES))
+    paper = resolve(measurements.METHOD, "paper")
     assert (cfg.width, cfg.latent, cfg.batch_size, cfg.nbp_lr) == (paper.width, paper.latent, paper.batch_size,
                                                                     paper.nbp_lr)
-    assert cfg.updates == gpu_check.GPU_UPDATES and cfg.demos == gpu_parts.CHECK_DEMOS
+    assert cfg.updates == gpu_check.GPU_UPDATES and cfg.demos == measurements.CHECK_DEMOS
 
 
 def test_render_devices_from_sapiens_summary():
-    software, nvidia = gpu_parts.parse_device_summary(LAVAPIPE), gpu_parts.parse_device_summary(NVIDIA + LAVAPIPE)
+    software, nvidia = measurements.parse_device_summary(LAVAPIPE), measurements.parse_device_summary(NVIDIA + LAVAPIPE)
     assert software == [{"name": "llvmpipe (LLVM 15.0.6, 256 bits)", "Supported": 1, "Present": 0, "cudaId": -1,
                          "rayTrace": 1, "cudaMode": -1}]
-    assert not gpu_parts.renders_on_gpu(software) and gpu_parts.renders_on_gpu(nvidia)
-    assert not gpu_parts.renders_on_gpu(gpu_parts.parse_device_summary(""))
+    assert not measurements.renders_on_gpu(software) and measurements.renders_on_gpu(nvidia)
+    assert not measurements.renders_on_gpu(measurements.parse_device_summary(""))
 
 
 def test_a_child_that_hangs_or_crashes_is_recorded_not_raised():

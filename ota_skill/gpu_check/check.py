@@ -1,26 +1,10 @@
-"""``python -m ota_skill.gpu_check [--cpu]``: every GPU path checked in one run, written as one JSON report.
+"""The GPU check's runner: each part in a child process under its time limit, the report rewritten after every part.
 
-On a CUDA machine (``scripts/gpu_check.sh`` first installs what ``scripts/prepare_gpu_carry.py`` carried
-there), in this order (the measurements are in `ota_skill.gpu_parts`): a probe (versions, CUDA, and
-whether SAPIEN renders on the GPU: ``sapien.render.get_device_summary()``), ``pytest -m gpu``, env
-throughput at num_envs `GPU_COUNTS` (observe and act steps per second of an OTA task against ManiSkill's
-PickCube-v1 with a 128x128 RGB-D camera at the same counts), one `paper`-profile training run of `ours`
-for `GPU_UPDATES` updates with its time per update, the NBP-layer update alone at that scale
-(``benchmarks/bench_agents.py``), and the evaluation protocol of an untrained stack at num_envs 1, 16 and 64
-(`EVALUATION_RUNS`: 100 episodes with partial resets at 16 and 64, time per episode beside one at a time). Without a Vulkan device that renders on the GPU (no NVIDIA Vulkan
-driver) physics and network updates still run: throughput is measured on state observations and the
-training run, which needs rendered demos and episodes, is skipped; the report's ``skipped`` list says
-what was left out and why. ``--cpu`` runs the same steps on this machine at num_envs 1 with the `smoke`
-profile and no install step.
-
-Each part runs in a child process with its own time limit (within ``--budget-s``), so a crash or a hang
-costs that part only, and the report (``--out``) is rewritten atomically after every part: a run cut off
-by the machine's time limit still leaves what it measured.
+What the check runs, in which order, and what it skips without a GPU that renders: the package's docstring
+(`ota_skill.gpu_check`); the parts' measurements: `ota_skill.gpu_check.measurements`.
 """
-
 from __future__ import annotations
 
-import argparse
 import datetime
 import json
 import os
@@ -34,7 +18,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from ota_skill.utils.files import atomic_write_text
-from ota_skill.gpu_parts import METHOD, PARTS, TASK, YARDSTICK
+from ota_skill.gpu_check.measurements import METHOD, TASK, YARDSTICK
 
 GPU_COUNTS = (1, 16, 64, 256)
 """num_envs of the throughput rows on a GPU."""
@@ -53,6 +37,8 @@ RESULT_MARK = "GPU_CHECK_RESULT "
 """Prefix of the one stdout line in which a child process hands back its JSON result."""
 TAIL_CHARS = 3000
 """Characters of a failed child's output kept in the report."""
+PACKAGE_PARENT = Path(__file__).resolve().parents[2]
+"""The folder holding the `ota_skill` package: a checkout's root (or, installed, its site-packages)."""
 
 
 # -- the parent: children, limits, the report ----------------------------------------------------------
@@ -138,7 +124,7 @@ class Check:
 
     def child_env(self) -> dict:
         """The environment of a child: this package (and the checkout) first on PYTHONPATH."""
-        paths = [str(Path(__file__).resolve().parents[1]), *filter(None, [os.environ.get("PYTHONPATH")])]
+        paths = [str(PACKAGE_PARENT), *filter(None, [os.environ.get("PYTHONPATH")])]
         return {**os.environ, "PYTHONPATH": os.pathsep.join(paths), "PYTHONUNBUFFERED": "1"}
 
     def skip(self, name: str, reason: str) -> None:
@@ -150,7 +136,7 @@ class Check:
     def run(self, name: str, kind: str, argv: list[str] | None = None, reserve_s: float = 0, **kwargs) -> dict | None:
         """Run one part in a child within its limit and what the budget leaves; record it; its result or None.
 
-        Without `argv` the child is this module's `PARTS[kind](**kwargs)`; with it, a command whose exit
+        Without `argv` the child is `measurements.PARTS[kind](**kwargs)`; with it, a command whose exit
         status is the result.
         """
         limit = min(LIMITS_S[kind], self.remaining() - reserve_s)
@@ -230,37 +216,3 @@ def run_check(check: Check) -> dict:
             check.skip(f"evaluation/{n}", "the protocol renders RGB-D and there is no render device")
     check.write()
     return json.loads(check.out.read_text())
-
-
-def main(argv=None) -> int:
-    p = argparse.ArgumentParser(prog="python -m ota_skill.gpu_check", description=__doc__.splitlines()[0])
-    p.add_argument("--cpu", action="store_true", help="the same steps on this machine at num_envs 1, smoke profile")
-    p.add_argument("--out", default=os.path.join(os.environ.get("OUT", "."), "gpu_check.json"),
-                   help="the JSON report (default $OUT/gpu_check.json, else ./gpu_check.json)")
-    p.add_argument("--budget-s", type=float, default=None,
-                   help=f"wall-time budget of all parts (default {BUDGET_S[True]:.0f} GPU, {BUDGET_S[False]:.0f} CPU)")
-    p.add_argument("--updates", type=int, default=None, help=f"training updates (default {GPU_UPDATES} GPU, "
-                                                             f"{CPU_UPDATES} CPU)")
-    p.add_argument("--demo-dir", default=None, help="demo cache (default $OTA_DEMO_DIR, else ./demos_cache)")
-    p.add_argument("--install-report", default=None, help="JSON written by scripts/gpu_check.sh's install step")
-    p.add_argument("--part", choices=sorted(PARTS), help=argparse.SUPPRESS)
-    p.add_argument("--kwargs", default="{}", help=argparse.SUPPRESS)
-    args = p.parse_args(argv)
-    if args.part:
-        print(RESULT_MARK + json.dumps(PARTS[args.part](**json.loads(args.kwargs)), default=str), flush=True)
-        return 0
-    if args.updates is not None and args.updates < 2:
-        p.error("--updates must be >= 2 (the time per update is taken between the first and the last)")
-    repo = Path(__file__).resolve().parents[1]
-    demo_dir = str(Path(args.demo_dir or os.environ.get("OTA_DEMO_DIR", "demos_cache")).resolve())
-    check = Check(gpu=not args.cpu, out=Path(args.out), budget_s=args.budget_s or BUDGET_S[not args.cpu], repo=repo,
-                  demo_dir=demo_dir, updates=args.updates or (CPU_UPDATES if args.cpu else GPU_UPDATES),
-                  install=json.loads(Path(args.install_report).read_text()) if args.install_report else None)
-    report = run_check(check)
-    bad = [s["part"] for s in report["skipped"] if s["part"] not in ("install", "rendering")]
-    print(f"gpu_check: report {check.out} ({report['wall_s']:.0f} s); not done: {bad or 'none'}")
-    return 0 if not bad else 1
-
-
-if __name__ == "__main__":
-    sys.exit(main())

@@ -1,4 +1,4 @@
-"""The measurements of the GPU check (`ota_skill.gpu_check`), each run in a child process by `PARTS` name.
+"""The measurements of the GPU check (`ota_skill.gpu_check`, run by `ota_skill.gpu_check.check`), each run in a child process by `PARTS` name.
 
 `part_probe` (versions, CUDA, SAPIEN's render devices), `part_throughput` (one env at one num_envs: observe
 and act steps of `TASK`, or steps of the `YARDSTICK`), `part_training` (a short run of `METHOD` at the check's
