@@ -1,4 +1,4 @@
-"""The active-camera simulation layer: base environment, viewpoints, cameras, executor, builders."""
+"""The active-camera simulation layer: base environment, the phases' actions, viewpoints, cameras, executor, builders."""
 
 from .active_env import ActiveCameraEnv, Keyframe, Phase, reset_envs
 from .executor import INVALID, Executor, ExecutorConfig, Status, is_invalid

@@ -49,7 +49,7 @@ from mani_skill.utils.structs.pose import Pose
 
 from ota_skill import protocol
 
-from . import cameras
+from . import actions, cameras
 from .executor import Executor, ExecutorConfig, Status, is_invalid
 from .poses import yaw_quat
 from .robot import PandaOTA
@@ -286,51 +286,14 @@ class ActiveCameraEnv(BaseEnv):
         return obs, reward, terminated, zeros, info
 
     def _parse_action(self, action) -> torch.Tensor:
-        """The current phase's action as a validated (N, D) tensor; ValueError on anything else."""
-        key, width = ("view", 2) if self.phase == Phase.OBSERVE else ("pose", 8)
-        if isinstance(action, dict):
-            if key not in action:
-                raise ValueError(f"the env is in the {self.phase.name.lower()} phase and expects "
-                                 f"action[{key!r}]; got keys {sorted(action)}")
-            action = action[key]
-        a = torch.as_tensor(np.asarray(action) if not torch.is_tensor(action) else action,
-                            dtype=torch.float32, device=self.device)
-        if a.ndim == 1:
-            a = a[None]
-        if a.shape != (self.num_envs, width):
-            raise ValueError(f"the {self.phase.name.lower()} phase expects a {key} action of shape "
-                             f"({self.num_envs}, {width}), got {tuple(a.shape)}")
-        if not torch.isfinite(a).all():
-            raise ValueError(f"{key} action contains NaN or inf: {a.tolist()}")
-        if key == "view":
-            self.grid.validate(a)
-            return a
-        lo, hi = torch.tensor(self.SCENE_BOUNDS, device=self.device).view(2, 3)
-        centre = torch.tensor(self.grid.centre, device=self.device)
-        outside = ((a[:, :3] < lo + centre) | (a[:, :3] > hi + centre)).any(-1)
-        if outside.any():
-            raise ValueError(f"gripper target {a[outside, :3].tolist()} lies outside the workspace "
-                             f"{self.SCENE_BOUNDS} (m, around {self.grid.centre})")
-        norm = a[:, 3:7].norm(dim=-1, keepdim=True)
-        if (norm < 1e-6).any():
-            raise ValueError("gripper target quaternion has zero norm")
-        if ((a[:, 7] < 0) | (a[:, 7] > 1)).any():
-            raise ValueError(f"gripper_open must lie in [0, 1], got {a[:, 7].tolist()}")
-        return torch.cat([a[:, :3], a[:, 3:7] / norm, a[:, 7:]], dim=-1)
+        """The current phase's action as a validated (N, D) tensor; ValueError on anything else (`actions`)."""
+        return actions.parse_action(action, self.phase == Phase.OBSERVE, self.num_envs, self.device, self.grid,
+                                    self.SCENE_BOUNDS)
 
     def _set_action_spaces(self) -> None:
-        """Dict action space: 'view' (theta, phi) in radians, 'pose' [xyz, wxyz, gripper_open]."""
-        b = self.grid.bounds.numpy()
-        lo, hi = np.array(self.SCENE_BOUNDS, dtype=np.float32).reshape(2, 3) + np.array(self.grid.centre)
-        pose_lo = np.concatenate([lo, -np.ones(4), [0.0]]).astype(np.float32)
-        pose_hi = np.concatenate([hi, np.ones(4), [1.0]]).astype(np.float32)
-        self.single_action_space = gym.spaces.Dict({
-            "view": gym.spaces.Box(b[0].astype(np.float32), b[1].astype(np.float32)),
-            "pose": gym.spaces.Box(pose_lo, pose_hi)})
-        n = self.num_envs
-        self.action_space = gym.spaces.Dict({
-            "view": gym.spaces.Box(np.tile(b[0], (n, 1)).astype(np.float32), np.tile(b[1], (n, 1)).astype(np.float32)),
-            "pose": gym.spaces.Box(np.tile(pose_lo, (n, 1)), np.tile(pose_hi, (n, 1)))})
+        """Dict action space: 'view' (theta, phi) in radians, 'pose' [xyz, wxyz, gripper_open] (`actions`)."""
+        self.single_action_space, self.action_space = actions.action_spaces(self.grid, self.SCENE_BOUNDS,
+                                                                            self.num_envs)
 
     # -- info, reward, observation --------------------------------------------------------------
     def get_info(self) -> dict:
