@@ -80,7 +80,7 @@ def source_files(parts: tuple[str, ...], root: Path | None = None) -> list[Path]
 def _file_code(path: Path) -> str:
     """A file's code without docstrings, read once per process.
 
-    As `leaderboard.rows._git_commit` does, so that an edit made while a long bench runs does not relabel the
+    As `leaderboard.csv_rows._git_commit` does, so that an edit made while a long bench runs does not relabel the
     runs of the code that was loaded (the modules are imported before the first version is taken).
     """
     return code_only(path.read_text())

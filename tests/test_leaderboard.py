@@ -75,7 +75,7 @@ def test_result_row_matches_schema_and_round_trips(tmp_path):
 
 
 def test_git_commit_is_dirty_only_for_changes_to_the_package(tmp_path):
-    from ota_skill.leaderboard.rows import git_commit
+    from ota_skill.leaderboard.csv_rows import git_commit
     repo, package = tmp_path / "repo", tmp_path / "repo" / "ota_skill"
     (repo / "leaderboard").mkdir(parents=True)
     package.mkdir()

@@ -10,7 +10,7 @@ import pytest
 import torch
 
 from ota_skill import names
-from ota_skill.agents.methods import BASELINES_DIR, LATER_FIELDS, MethodConfig, load_method
+from ota_skill.agents.methods import BASELINES_DIR, ADDED_FIELD_DEFAULTS, MethodConfig, load_method
 from ota_skill.agents.stack import Stack, TrainedPolicy, bc_loss
 from ota_skill.sim.active_env import Phase
 from ota_skill.agents.checkpoint import CHECKPOINT, read_checkpoint
@@ -57,7 +57,7 @@ def test_config_errors():
     with pytest.raises(ValueError, match=r"missing fields \['width'\]"):
         MethodConfig.from_dict({k: v for k, v in values.items() if k != "width"})
     # a config stored before the large-margin fields existed reads as the loss it trained with (off)
-    stored = MethodConfig.from_dict({k: v for k, v in values.items() if k not in LATER_FIELDS})
+    stored = MethodConfig.from_dict({k: v for k, v in values.items() if k not in ADDED_FIELD_DEFAULTS})
     assert stored == load_method("ours") and stored.nbp_margin_lambda == 0.0
     with pytest.raises(ValueError, match="unknown method"):
         load_method("nope")

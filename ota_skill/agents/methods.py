@@ -34,7 +34,7 @@ LOSSES = ("td", "bc")
 """Training losses: `td` = double-DQN from prioritised replay; `bc` = supervised cross-entropy on demos."""
 
 
-LATER_FIELDS = {"nbv_margin_lambda": 0.0, "nbp_margin_lambda": 0.0, "margin": 0.8}
+ADDED_FIELD_DEFAULTS = {"nbv_margin_lambda": 0.0, "nbp_margin_lambda": 0.0, "margin": 0.8}
 """Fields added after run configs were first stored (run directories, exported submissions), with the values
 that train as those runs did: a stored config without them reads as these."""
 
@@ -165,9 +165,9 @@ class MethodConfig:
 
     @classmethod
     def from_dict(cls, values: dict) -> "MethodConfig":
-        """Build from a dict holding every field (a field of `LATER_FIELDS` may be absent: a config stored before
+        """Build from a dict holding every field (a field of `ADDED_FIELD_DEFAULTS` may be absent: a config stored before
         it existed); unknown or missing keys are an error."""
-        values = {**LATER_FIELDS, **values}
+        values = {**ADDED_FIELD_DEFAULTS, **values}
         names = {f.name for f in fields(cls)}
         unknown, missing = sorted(set(values) - names), sorted(names - set(values))
         if unknown or missing:

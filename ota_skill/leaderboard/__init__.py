@@ -24,9 +24,10 @@ empty, and the next upsert rewrites it in the current layout; its rows keep thei
 Modules, by concern (this package re-exports their public names):
 - `schema`: `Column`, `RESULTS_SCHEMA`, `VIEWPOINTS_SCHEMA`, keys and layouts, `LeaderboardError`.
 - `store`: reading and validating the CSVs, the locked upserts, the per-episode records behind the rows.
-- `rows`: `result_row` (stamped with versions, git commit and date) and `viewpoint_rows`.
+- `csv_rows`: `result_row` (stamped with versions, git commit and date) and `viewpoint_rows`.
 - `paper`: the paper's reported numbers, `PAPER`, from `paper_results.csv`.
-- `display`, `cells`, `tables`: names and number formats, the task cells and their intervals, the markdown.
+- `display`, `task_means`, `tables`: names and number formats, each method's per-task means over seeds with
+  their intervals (the task cells), the markdown.
 - `figures`: the PNGs and the data each plots. `generate`: `render` and `check`. `cli`: the command line.
 """
 from ota_skill.leaderboard.cli import main
@@ -34,7 +35,7 @@ from ota_skill.leaderboard.display import SHORT_MARK, SUBMISSION_MARK
 from ota_skill.leaderboard.figures import FIGURE_PREFIXES, FIGURE_TOLERANCE
 from ota_skill.leaderboard.generate import check, render
 from ota_skill.leaderboard.paper import PAPER, TABLES, read_paper_results
-from ota_skill.leaderboard.rows import result_row, viewpoint_rows
+from ota_skill.leaderboard.csv_rows import result_row, viewpoint_rows
 from ota_skill.leaderboard.schema import (PROFILES, RESULTS_KEY, RESULTS_LAYOUTS, RESULTS_SCHEMA,
                                           RESULTS_SCHEMA_VERSION, VIEWPOINTS_SCHEMA, VIEWPOINTS_UNIQUE, Column,
                                           LeaderboardError, schema_markdown)

@@ -7,8 +7,8 @@ from pathlib import Path
 import pandas as pd
 
 from ota_skill.training import profiles
-from ota_skill.leaderboard.cells import (average, cell_text, competition_ranks, complete, counts, interval_name,
-                                         method_cells, tasks_text)
+from ota_skill.leaderboard.task_means import (average, cell_text, competition_ranks, complete, counts, interval_name,
+                                              method_cells, tasks_text)
 from ota_skill.leaderboard.display import (SHORT_MARK, SUBMISSION_MARK, markdown_table, method_label, pct_pair, pm,
                                            present_runs)
 from ota_skill.leaderboard.paper import PAPER

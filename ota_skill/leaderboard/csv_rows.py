@@ -1,5 +1,5 @@
-"""Result and viewpoint rows as `bench` and the submission evaluation write them, stamped with the package
-version, the git commit of the loaded code and the date."""
+"""The rows `bench` and the submission evaluation add to ``results.csv`` and ``viewpoints.csv``: each result row
+stamped with the package version, the git commit of the loaded code and the date."""
 import datetime
 import functools
 import subprocess

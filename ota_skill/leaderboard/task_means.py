@@ -1,5 +1,5 @@
-"""The cells of the task tables: a method's mean over seeds per task, its bootstrap interval, its episode
-count, whether it falls short of its profile's protocol, and the averages and ranks built on them."""
+"""Each method's per-task means over seeds, the cells of the task tables: the mean, its bootstrap interval, its
+episode count, whether it falls short of its profile's protocol, and the averages and ranks built on them."""
 from collections.abc import Iterable
 from dataclasses import dataclass
 
