@@ -91,7 +91,7 @@ def main() -> None:
         print(f"{name:26s} {ours:10.4f} {ref:10.4f} {ours / ref:7.2f}  {what}")
     env.close()
     yard.close()
-    del env, yard, base, obs
+    env = yard = base = obs = None  # the timed closures hold them: let them go
     gc.collect()
     t0 = time.perf_counter()
     tasks.make(args.task, render_backend="cpu").close()

@@ -25,10 +25,10 @@ import time
 from dataclasses import fields, replace
 from pathlib import Path
 
+from ota_skill.agents.methods import MethodConfig
 from ota_skill.agents.stack import load_policy
 from ota_skill.demos.storage import DEFAULT_ROOT
 from ota_skill.evaluation import evaluator, metrics
-from ota_skill.agents.methods import MethodConfig
 from ota_skill.training.accuracy import keyframe_accuracy
 from ota_skill.training.profiles import PROFILES
 from ota_skill.training.trainer import train

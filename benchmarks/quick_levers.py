@@ -57,7 +57,8 @@ def train_variant(task: str, variant: str, updates: int, root: Path) -> dict:
     row = {"task": task, "variant": variant, **{c: last[k] for k, c in SCORES.items()},
            "wall_s": round(time.time() - began, 1)}
     if variant == "quick":
-        row.update(strict_evaluation(task, next(p for p in run_root.iterdir() if p.is_dir() and p.name.startswith(task))))
+        run_dir = next(p for p in run_root.iterdir() if p.is_dir() and p.name.startswith(task))
+        row.update(strict_evaluation(task, run_dir))
     return row
 
 

@@ -6,6 +6,6 @@ load only when an environment is made or ``ota_skill.tasks`` is imported (`ota_s
 """
 __version__ = "0.1.0"
 
-from ota_skill.registration import register_placeholders as _register_placeholders  # noqa: E402
+from ota_skill.registration import register_placeholders as _register_placeholders
 
 _register_placeholders()

@@ -18,8 +18,8 @@ from functools import partial
 import gymnasium as gym
 from gymnasium.envs.registration import WrapperSpec
 
-from ota_skill.protocol import MAX_STEPS
 from ota_skill.names import ENV_IDS
+from ota_skill.protocol import MAX_STEPS
 
 TASKS_MODULE = "ota_skill.tasks"
 """The package whose import registers the real (ManiSkill) specs."""
@@ -30,16 +30,18 @@ TIME_LIMIT = WrapperSpec("MSTimeLimit", entry_point="mani_skill.utils.registrati
 
 def _make(env_id: str, **kwargs):
     """A placeholder's entry point: register the real specs, then build the env as ManiSkill's spec does."""
-    import ota_skill.tasks  # noqa: F401  (withdraws the placeholders, ManiSkill registers the real specs)
     from mani_skill.utils.registration import make
+
+    import ota_skill.tasks  # noqa: F401  (withdraws the placeholders, ManiSkill registers the real specs)
 
     return make(env_id, **kwargs)
 
 
 def _make_vec(env_id: str, **kwargs):
     """A placeholder's vector entry point (ManiSkill's ``make_vec``)."""
-    import ota_skill.tasks  # noqa: F401
     from mani_skill.utils.registration import make_vec
+
+    import ota_skill.tasks  # noqa: F401
 
     return make_vec(env_id, **kwargs)
 

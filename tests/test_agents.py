@@ -68,7 +68,8 @@ def test_heads_shapes_at_width_16():
     for agent, action_dim, heads in ((nbv, 2, 2), (nbp, 8, 4)):
         rows = agent.act(obs)
         keys = agent.layer_config.keys
-        q_map, head_q = agent.layer.online(rows.replay_elements[keys.voxels].float(), rows.replay_elements[keys.proprio])
+        elements = rows.replay_elements
+        q_map, head_q = agent.layer.online(elements[keys.voxels].float(), elements[keys.proprio])
         assert q_map.shape == (3, 16, 16, 16) and head_q.shape == (3, sum(agent.layer_config.head_bins))
         assert rows.action.shape == (3, action_dim)
         assert rows.replay_elements[keys.head_bins].shape == (3, heads)
@@ -338,5 +339,7 @@ def test_q_attention_layer_learns_to_localise_a_target_from_the_voxels():
         layer.update(_blob_batch(8, gen))
     with torch.no_grad():
         after = losses.argmax_voxel(layer.online(held_out["nbp_voxels"], held_out["nbp_proprio"])[0])
-    within = lambda index: ((index - held_out["nbp_voxel_index"]).abs() <= 1).all(-1).float().mean()
+    def within(index):
+        return ((index - held_out["nbp_voxel_index"]).abs() <= 1).all(-1).float().mean()
+
     assert within(before) < 0.1 and within(after) > 0.8

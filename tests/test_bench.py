@@ -11,8 +11,8 @@ from ota_skill.bench import main as bench_main
 from ota_skill.benchmark import grid
 from ota_skill.benchmark.grid import Run, is_finished, set_aside_if_stale
 from ota_skill.evaluation import episodes
-from ota_skill.training import config as training_config
 from ota_skill.leaderboard import read_results, read_viewpoints
+from ota_skill.training import config as training_config
 
 METHODS = "ours,c2f_front,random_active"
 
@@ -37,7 +37,8 @@ def test_smoke_bench_writes_rows_and_tables(smoke_bench):
     md = (root / "lb" / "LEADERBOARD.md").read_text()
     assert "smoke" in md and "Ours" in md and "C2F (front)" in md
     for row in rows.itertuples():  # every row's episodes are recorded beside it, and agree with it
-        context, records = episodes.read_records(episodes.records_path(root / "lb" / "results.csv", "smoke", row.run_id))
+        path = episodes.records_path(root / "lb" / "results.csv", "smoke", row.run_id)
+        context, records = episodes.read_records(path)
         assert context["method"] == row.method and len(records) == 1 and records[0].env_seed == 10_000
         assert (len(records[0].viewpoints) > 0) == (row.method != "c2f_front")
     assert "### What looking costs" in md and "No row of this profile" not in md
@@ -61,8 +62,8 @@ def test_ray_executor_on_a_local_instance_writes_to_the_same_csv(smoke_bench, tm
     ray = pytest.importorskip("ray")
     root, _ = smoke_bench
     results = root / "lb" / "results.csv"
-    args = ["--tasks", "press_switch", "--methods", "c2f_front", "--profile", "smoke", "--seeds", "1", "--episodes", "1",
-            "--results", str(results), "--runs", str(tmp_path / "runs"), "--executor", "ray"]
+    args = ["--tasks", "press_switch", "--methods", "c2f_front", "--profile", "smoke", "--seeds", "1",
+            "--episodes", "1", "--results", str(results), "--runs", str(tmp_path / "runs"), "--executor", "ray"]
     before = read_results(results).set_index("method")
     try:
         assert bench_main(args) == 0
@@ -94,15 +95,16 @@ def test_a_run_trained_under_another_task_version_is_set_aside_not_reused(smoke_
 
 @pytest.fixture
 def c2f_copy(smoke_bench, tmp_path, monkeypatch):
-    """A copy of the smoke bench's c2f_front run and results, and bench arguments for it; no per-process config cache."""
+    """A copy of the smoke bench's c2f_front run and results, and bench arguments for it; no per-process config
+    cache."""
     root, _ = smoke_bench
     run = Run("c2f_front", "press_switch", 0, "smoke", 1)
     shutil.copytree(run.run_dir(root / "runs"), run.run_dir(tmp_path / "runs"))
     (tmp_path / "lb").mkdir()
     shutil.copy(root / "lb" / "results.csv", tmp_path / "lb" / "results.csv")
     monkeypatch.setattr(grid, "_run_config", grid._run_config.__wrapped__)
-    args = ["--tasks", "press_switch", "--methods", "c2f_front", "--profile", "smoke", "--seeds", "1", "--episodes", "1",
-            "--results", str(tmp_path / "lb" / "results.csv"), "--runs", str(tmp_path / "runs")]
+    args = ["--tasks", "press_switch", "--methods", "c2f_front", "--profile", "smoke", "--seeds", "1",
+            "--episodes", "1", "--results", str(tmp_path / "lb" / "results.csv"), "--runs", str(tmp_path / "runs")]
     return run, run.run_dir(tmp_path / "runs"), args
 
 
@@ -150,6 +152,7 @@ def test_the_cli_hands_ray_runs_of_an_importable_module():
     import runpy
 
     cli = runpy.run_module("ota_skill.bench", run_name="ota_skill_bench_cli")  # the command's code, main not called
-    assert cli["run_all"] is grid.run_all and grid.execute.__module__ == grid.Run.__module__ == "ota_skill.benchmark.grid"
+    assert cli["run_all"] is grid.run_all
+    assert grid.execute.__module__ == grid.Run.__module__ == "ota_skill.benchmark.grid"
     run = Run("ours", "press_switch", 0, "smoke", 1)
     assert pickle.loads(pickle.dumps((grid.execute, run))) == (grid.execute, run)

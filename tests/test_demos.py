@@ -1,4 +1,5 @@
-"""Scripted demos: the recorder's sweeps and keyframes, atomic storage, the cache, the CLI (success per task: test_tasks.py)."""
+"""Scripted demos: the recorder's sweeps and keyframes, atomic storage, the cache, the CLI (success per task:
+test_tasks.py)."""
 
 import h5py
 import numpy as np

@@ -13,8 +13,8 @@ from safetensors.torch import load_file
 from ota_skill import tasks
 from ota_skill.evaluation.episodes import read_records
 from ota_skill.evaluation.evaluator import evaluate, run_episode, run_episodes
-from ota_skill.protocol import EVAL_SEED_BASE, eval_seeds
 from ota_skill.evaluation.metrics import summarise
+from ota_skill.protocol import EVAL_SEED_BASE, eval_seeds
 
 
 class Scripted:

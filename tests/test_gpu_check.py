@@ -34,8 +34,8 @@ def test_cpu_mode_runs_every_part_and_writes_one_report(cpu_report):
     assert list(out.parent.iterdir()) == [out]  # written atomically: no temp file left
     parts = report["parts"]
     assert {k: v["status"] for k, v in parts.items()} == dict.fromkeys(
-        ["probe", "pytest_gpu", f"throughput/{measurements.TASK}/1", f"throughput/{measurements.YARDSTICK}/1", "training",
-         "agents", "evaluation/1"], "ok")
+        ["probe", "pytest_gpu", f"throughput/{measurements.TASK}/1", f"throughput/{measurements.YARDSTICK}/1",
+         "training", "agents", "evaluation/1"], "ok")
     assert parts["probe"]["result"]["cpu_render"] and parts["probe"]["result"]["render_devices"]
     tests = parts["pytest_gpu"]["result"]
     assert tests["tests"] >= 1 and tests["failures"] == tests["errors"] == 0

@@ -8,11 +8,10 @@ from pathlib import Path
 import pandas as pd
 import pytest
 
-from ota_skill.evaluation import episodes
 from ota_skill import leaderboard as lb
+from ota_skill.evaluation import episodes
 from ota_skill.evaluation.metrics import LOOKING, METRICS, EpisodeRecord, summarise
 from ota_skill.names import KNOWN_METHODS, TASKS
-
 
 CODE_VERSION = "0123456789ab.ba9876543210"
 """A well-formed `code_version` (training.evaluation)."""
@@ -35,7 +34,8 @@ def episode(success: bool, length: int, viewpoints=((0.6, 0.0),), visibility=1.0
     end = "success" if success else "timeout"
     length = length if success else 10
     return EpisodeRecord(success=success, length=length, end=end, statuses=["reached"] * length,
-                         interacted=[True] * length, viewpoints=[viewpoints[t % len(viewpoints)] for t in range(length)],
+                         interacted=[True] * length,
+                         viewpoints=[viewpoints[t % len(viewpoints)] for t in range(length)],
                          initial_viewpoint=viewpoints[-1], visibility=[visibility] * length)
 
 
@@ -81,8 +81,10 @@ def test_git_commit_is_dirty_only_for_changes_to_the_package(tmp_path):
     package.mkdir()
     (package / "code.py").write_text("x = 1\n")
     (repo / "leaderboard" / "results.csv").write_text("a\n")
-    git = lambda *cmd: subprocess.run(["git", "-c", "user.name=t", "-c", "user.email=t@t", *cmd], cwd=repo,
-                                      check=True, capture_output=True)
+    def git(*cmd):
+        return subprocess.run(["git", "-c", "user.name=t", "-c", "user.email=t@t", *cmd], cwd=repo, check=True,
+                              capture_output=True)
+
     git("init", "-q")
     git("add", ".")
     git("commit", "-qm", "init")
@@ -437,7 +439,8 @@ def test_records_give_the_intervals_and_the_looking_table(recorded):
     leg = math.degrees(2 * math.asin(math.sin(math.radians(35)) * math.sin(math.radians(45))))
     ours = looking["Ours (active)"]
     low, high = interval(ours[1])
-    assert ours[1].startswith(f"{(3 * 2 + 7 * 10) * leg / 10:.0f} [") and round(2 * leg) <= low < high <= round(10 * leg)
+    assert ours[1].startswith(f"{(3 * 2 + 7 * 10) * leg / 10:.0f} [")
+    assert round(2 * leg) <= low < high <= round(10 * leg)
     assert ours[2].startswith("7.60 [") and ours[3] == f"{(3 * 2 + 7 * 10) / 3:.1f}"
     assert ours[4] == "0.50 [0.50, 0.50]" and ours[5] == "10×1 (1 task)"
     assert looking["C2F (front)"][1:] == ["N/A", "10.00 [10.00, 10.00]", "no success", "1.00 [1.00, 1.00]",
@@ -535,7 +538,8 @@ def test_render_figures(board):
     assert b"Matplotlib" not in (figures / "result_proportion_quick.png").read_bytes()  # no version metadata
     assert pd.read_csv(figures / "result_proportion_quick.csv").columns.tolist() == [
         "method", "success", "timeout", "execution failure"]
-    assert temp_files(figures) == [] and "figures/result_proportion_quick.png" in (board.parent / "LEADERBOARD.md").read_text()
+    assert temp_files(figures) == []
+    assert "figures/result_proportion_quick.png" in (board.parent / "LEADERBOARD.md").read_text()
 
 
 def test_main_regenerates_and_reports_errors(board, capsys):
@@ -564,7 +568,8 @@ def test_readme_tables_are_rebuilt_from_their_files_and_a_stale_cell_is_caught(t
     copy = tmp_path / "README.md"
     copy.write_text(README.read_text().replace("| Random (active) | 0.00 |", "| Random (active) | 0.50 |"))
     assert readme.check_readme(copy, root) == ["outcomes"]
-    assert readme.write_readme(copy, root) == ["outcomes", "levers", "updates", "seeds", "seed_grid", "measurements", "vor"]
+    written = readme.write_readme(copy, root)
+    assert written == ["outcomes", "levers", "updates", "seeds", "seed_grid", "measurements", "vor"]
     assert readme.check_readme(copy, root) == [] and copy.read_text() == README.read_text()
     copy.write_text("<!-- table: nope -->\n| a |\n<!-- end table -->\n")
     with pytest.raises(ValueError, match="unknown generated tables"):
@@ -581,9 +586,11 @@ def test_updates_table_reads_the_plain_curves_only_and_averages_them(tmp_path):
                 "nbp/other/voxel_within_1": 0.25}
 
     (tmp_path / "press_switch__ours__quick-400.curve.json").write_text(json.dumps([point(200, 0.2), point(400, 0.6)]))
-    (tmp_path / "open_drawer__ours__quick-400.curve.json").write_text(json.dumps([point(200, 0.0), point(400, 0.1, 0.5)]))
+    (tmp_path / "open_drawer__ours__quick-400.curve.json").write_text(
+        json.dumps([point(200, 0.0), point(400, 0.1, 0.5)]))
     (tmp_path / "open_drawer__ours__quick-400-tau0.05.curve.json").write_text(json.dumps([point(200, 1.0)]))
-    (tmp_path / "press_switch__ours__quick-400-seed1.curve.json").write_text(json.dumps([point(200, 0.1), point(400, 0.2)]))
+    (tmp_path / "press_switch__ours__quick-400-seed1.curve.json").write_text(
+        json.dumps([point(200, 0.1), point(400, 0.2)]))
     (tmp_path / "open_drawer__c2f_front__quick-400.curve.json").write_text(json.dumps([point(400, 0.3)]))
     lines = readme.updates_table(tmp_path).splitlines()
     assert lines[0].startswith("| task | method | seed | SR at 200 | SR at 400 | EF at the last |") and len(lines) == 8
@@ -591,7 +598,8 @@ def test_updates_table_reads_the_plain_curves_only_and_averages_them(tmp_path):
     assert "| mean over 1 task | C2F (front) |  |  | 0.30 | 0.00 |  |" in lines
     assert "| open_drawer | Ours (active) | 0 | 0.00 | 0.10 | 0.50 | 0.50 / 0.25 |" in lines
     assert "| press_switch | Ours (active) | 1 | 0.10 | 0.20 | 0.00 | 0.50 / 0.25 |" in lines
-    assert lines[-1] == "| mean over 2 tasks | Ours (active) |  | 0.08 | 0.25 | 0.25 |  |"  # a task's seeds averaged first
+    # a task's seeds averaged first
+    assert lines[-1] == "| mean over 2 tasks | Ours (active) |  | 0.08 | 0.25 | 0.25 |  |"
 
 
 def test_seeds_table_puts_each_variant_on_one_row_with_a_column_per_seed(tmp_path):
@@ -612,7 +620,7 @@ def test_seeds_table_puts_each_variant_on_one_row_with_a_column_per_seed(tmp_pat
                         "| mean NBP within one voxel |") and len(lines) == 5
     assert lines[2] == "| open_drawer | BC (active) | quick | 200 |  | 0.3 | 0.30 | 0.00 | 0.50 |"
     assert lines[3] == "| press_switch | Ours (active) | nbp_margin_lambda1.0 | 200 |  | 0.5 | 0.50 | 0.00 | 0.50 |"
-    assert lines[4] == "| press_switch | Ours (active) | quick | 200 | 0.2 | 0.1 | 0.15 | 0.20 | 0.38 |"  # the last check
+    assert lines[4] == "| press_switch | Ours (active) | quick | 200 | 0.2 | 0.1 | 0.15 | 0.20 | 0.38 |"  # last check
     (tmp_path / "notes.curve.json").write_text(curve(0.0))
     with pytest.raises(ValueError, match="not a learning curve's name"):
         readme.seeds_table(tmp_path)
@@ -620,9 +628,10 @@ def test_seeds_table_puts_each_variant_on_one_row_with_a_column_per_seed(tmp_pat
 
 def test_seed_grid_table_averages_each_task_over_its_seeds_then_the_tasks(tmp_path):
     from ota_skill.leaderboard import readme
-    rows = [("ours", "press_switch", 0, 0.2, 0.0), ("ours", "press_switch", 1, 0.0, 0.2), ("ours", "open_drawer", 0, 0.5, 0.5),
-            ("ours", "open_drawer", 1, 0.3, 0.1), ("bc_active", "press_switch", 0, 0.8, 0.0),
-            ("bc_active", "open_drawer", 0, 0.0, 1.0), ("scripted_waypoints", "open_drawer", 0, 1.0, 0.0)]
+    rows = [("ours", "press_switch", 0, 0.2, 0.0), ("ours", "press_switch", 1, 0.0, 0.2),
+            ("ours", "open_drawer", 0, 0.5, 0.5), ("ours", "open_drawer", 1, 0.3, 0.1),
+            ("bc_active", "press_switch", 0, 0.8, 0.0), ("bc_active", "open_drawer", 0, 0.0, 1.0),
+            ("scripted_waypoints", "open_drawer", 0, 1.0, 0.0)]
     pd.DataFrame(rows, columns=["method", "task", "seed", "sr", "ef"]).to_csv(tmp_path / "r.csv", index=False)
     lines = readme.seed_grid_table(tmp_path / "r.csv").splitlines()
     assert lines[0] == "| method | open_drawer | press_switch | mean | mean EF | seeds |" and len(lines) == 4

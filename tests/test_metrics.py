@@ -4,9 +4,22 @@ import math
 
 import pytest
 
-from ota_skill.evaluation.metrics import (EPISODE_METRICS, LOOKING, MAX_STEPS, METRICS, EpisodeRecord, aggregate, assig,
-                               camera_travel, episode_values, great_circle, summarise, target_visibility, views,
-                               views_per_success)
+from ota_skill.evaluation.metrics import (
+    EPISODE_METRICS,
+    LOOKING,
+    MAX_STEPS,
+    METRICS,
+    EpisodeRecord,
+    aggregate,
+    assig,
+    camera_travel,
+    episode_values,
+    great_circle,
+    summarise,
+    target_visibility,
+    views,
+    views_per_success,
+)
 
 
 def episode(length: int, end: str, interacted: list[bool], before=(), after=(), initial=(), statuses=None,

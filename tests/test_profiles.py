@@ -5,9 +5,9 @@ from dataclasses import fields
 
 import pandas as pd
 
-from ota_skill.training import profiles
 from ota_skill.agents.methods import MethodConfig, load_method
 from ota_skill.leaderboard import tables
+from ota_skill.training import profiles
 from ota_skill.training.config import resolve
 
 

@@ -23,7 +23,8 @@ def bench(sub, tmp_path, *extra) -> int:
     (dict(act="return [0.0] * 8"), "act(): returned a list; expected a float tensor"),
     (dict(act="return torch.tensor([[5.0, 0, 0.2, 0, 1, 0, 0, 1]])"), "expected it inside the workspace"),
     (dict(act="return torch.tensor([[0.0, 0, 0.2, 0, 2, 0, 0, 1]])"), "of norm 2.0000; expected a unit quaternion"),
-    (dict(act="return torch.tensor([[0.0, 0, 0.2, 0, 1, 0, 0, 3]])"), "gripper_open 3.0000; expected a value in [0, 1]"),
+    (dict(act="return torch.tensor([[0.0, 0, 0.2, 0, 1, 0, 0, 3]])"),
+     "gripper_open 3.0000; expected a value in [0, 1]"),
     (dict(observe="return torch.tensor([[3.0, 0.0]])"), "observe(): returned viewpoint [[3., 0.]]; expected theta in"),
     (dict(act="return 1 / 0"), f"{WHERE}, act(): raised ZeroDivisionError: division by zero"),
 ])

@@ -2,13 +2,13 @@
 standing for every file of the folder."""
 
 import pytest
-from safetensors.torch import save_file
 import torch
+from safetensors.torch import save_file
 
-from ota_skill.evaluation import episodes
 from ota_skill.bench import main as bench_main
-from ota_skill.protocol import eval_seeds
+from ota_skill.evaluation import episodes
 from ota_skill.leaderboard import read_results
+from ota_skill.protocol import eval_seeds
 from ota_skill.submissions import fingerprint, read_manifest
 from ota_skill.submissions import seeds as seed_sets
 from ota_skill.submissions.evaluation import partial_path, run_id
@@ -56,7 +56,8 @@ def test_an_interrupted_evaluation_resumes_from_its_records(tmp_path, monkeypatc
 def test_hidden_seeds_come_from_a_salt_and_their_rows_stand_apart(tmp_path, monkeypatch):
     salt = "a maintainer's secret salt"
     hidden = seed_sets.episode_seeds("press_switch", 0, 3, salt)
-    assert hidden == seed_sets.episode_seeds("press_switch", 0, 3, salt) != seed_sets.episode_seeds("press_switch", 0, 3, salt + "!")
+    assert hidden == seed_sets.episode_seeds("press_switch", 0, 3, salt)
+    assert hidden != seed_sets.episode_seeds("press_switch", 0, 3, salt + "!")
     assert min(hidden) >= seed_sets.HIDDEN_SEED_BASE > max(eval_seeds(2, 1000)) and len(set(hidden)) == 3
     assert seed_sets.episode_seeds("press_switch", 0, 3, None) == eval_seeds(0, 3)
     monkeypatch.setenv(seed_sets.SALT_VARIABLE, "short")

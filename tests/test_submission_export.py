@@ -4,10 +4,10 @@ import json
 
 import pytest
 
+from ota_skill.agents.stack import load_policy
 from ota_skill.evaluation.evaluator import evaluate
 from ota_skill.submissions import SubmissionError, build_policy, read_manifest
 from ota_skill.submissions.export import export
-from ota_skill.agents.stack import load_policy
 from ota_skill.training.trainer import train
 
 TASK = "press_switch"

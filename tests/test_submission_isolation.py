@@ -71,7 +71,8 @@ SEEN = "raise KeyError(sorted(obs['sensor_data']['active']) + sorted(obs['extra'
 """A policy body that reports what it was given."""
 
 
-@pytest.mark.parametrize("declared, images", [([], "'depth', 'rgb'"), (["segmentation"], "'depth', 'rgb', 'segmentation'")])
+@pytest.mark.parametrize("declared, images", [([], "'depth', 'rgb'"),
+                                              (["segmentation"], "'depth', 'rgb', 'segmentation'")])
 def test_a_non_privileged_policy_sees_segmentation_only_where_declared(tmp_path, make_env, declared, images):
     env = make_env("press_switch", camera_set="active", render_backend="cpu")
     obs, _ = env.reset(seed=0)

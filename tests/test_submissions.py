@@ -9,8 +9,8 @@ import imageio_ffmpeg
 import pytest
 import torch
 
-from ota_skill.evaluation import episodes
 from ota_skill.bench import main as bench_main
+from ota_skill.evaluation import episodes
 from ota_skill.leaderboard import read_results
 from ota_skill.submissions import SubmissionError, build_policy, read_manifest
 from ota_skill.submissions.__main__ import main as submissions_main

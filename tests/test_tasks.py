@@ -8,9 +8,9 @@ import math
 
 import pytest
 import torch
+from mani_skill.utils.registration import REGISTERED_ENVS
 
 import ota_skill.tasks as tasks
-from mani_skill.utils.registration import REGISTERED_ENVS
 from ota_skill.evaluation import metrics
 from ota_skill.sim import ActiveCameraEnv, Status
 from ota_skill.sim.poses import to_local

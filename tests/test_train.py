@@ -10,11 +10,10 @@ import pytest
 import torch
 
 from ota_skill import names
-from ota_skill.agents.methods import BASELINES_DIR, ADDED_FIELD_DEFAULTS, MethodConfig, load_method
-from ota_skill.agents.stack import Stack, TrainedPolicy, bc_loss
-from ota_skill.sim.active_env import Phase
 from ota_skill.agents.checkpoint import CHECKPOINT, read_checkpoint
-from ota_skill.agents.stack import load_policy
+from ota_skill.agents.methods import ADDED_FIELD_DEFAULTS, BASELINES_DIR, MethodConfig, load_method
+from ota_skill.agents.stack import Stack, TrainedPolicy, bc_loss, load_policy
+from ota_skill.sim.active_env import Phase
 from ota_skill.train import main
 from ota_skill.training.config import resolve, run_config
 from ota_skill.training.profiles import PROFILES

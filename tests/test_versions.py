@@ -8,8 +8,8 @@ from pathlib import Path
 import pytest
 
 from ota_skill import versions
-from ota_skill.benchmark import grid
 from ota_skill.agents.methods import load_method
+from ota_skill.benchmark import grid
 
 CONFIG = load_method("ours").to_dict()
 
@@ -44,7 +44,8 @@ def test_copies_hash_like_the_package(original):
 
 @pytest.mark.parametrize("file, old, new", [
     ("agents/losses.py", '"""', '"""Edited: this sentence changes no code.\n\n'),  # the module docstring
-    ("training/trainer.py", '    """Train `method` on `task`', '    """Trains `method` on `task`'),  # a function docstring
+    # a function docstring
+    ("training/trainer.py", '    """Train `method` on `task`', '    """Trains `method` on `task`'),
     ("agents/replay.py", "\nimport", "\n# a comment\nimport"),
 ])
 def test_documentation_edits_change_no_version(original, tmp_path, file, old, new):

@@ -6,14 +6,13 @@ import imageio_ffmpeg
 import numpy as np
 import pytest
 import torch
-
-from ota_skill.evaluation.evaluator import run_episode
-from ota_skill.protocol import EVAL_SEED_BASE
 from mani_skill.trajectory.dataset import load_h5_data
 from mani_skill.trajectory.utils import dict_to_list_of_dicts
 
+from ota_skill.evaluation.evaluator import run_episode
 from ota_skill.evaluation.recording import ACTION_WIDTH, PhaseActions, record_with_maniskill
 from ota_skill.evaluation.videos import SCENE_SIZE, EpisodeVideo
+from ota_skill.protocol import EVAL_SEED_BASE
 
 EVERY = 10
 """Control steps per motion frame in these tests (fewer renders than the default)."""

@@ -4,7 +4,14 @@ import numpy as np
 import pytest
 import torch
 
-from ota_skill.evaluation.visibility import Target, alone_pixels, camera_shares, demo_targets, nearest_object, task_objects
+from ota_skill.evaluation.visibility import (
+    Target,
+    alone_pixels,
+    camera_shares,
+    demo_targets,
+    nearest_object,
+    task_objects,
+)
 
 
 def box_at(centre, half) -> tuple[np.ndarray, np.ndarray]:

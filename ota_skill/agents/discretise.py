@@ -5,7 +5,8 @@ y then z, which is rotation_conversions' intrinsic 'ZYX' with the angles reverse
 +180 deg and binned at `ROTATION_RESOLUTION_DEG` (72 bins; bin 72 wraps to 0); quaternions are
 wxyz (SAPIEN) and sign-normalised to w >= 0. At gimbal lock (pitch y = +-90 deg, e.g. a horizontal
 grasp) x and z are not separately defined: as scipy, z is set to 0 and x carries the whole rotation
-about the locked axis (`GIMBAL_LOCK_TOLERANCE`), so one rotation always gets one label. Positions: voxel index in given (N, 6) bounds.
+about the locked axis (`GIMBAL_LOCK_TOLERANCE`), so one rotation always gets one label. Positions: voxel index in
+given (N, 6) bounds.
 Viewpoints: theta is binned absolutely on a `ViewpointGrid`; phi is binned RELATIVE to the current
 camera azimuth (the authors' aligned NBV: world phi goal = current phi + local phi), clipped to the grid.
 """

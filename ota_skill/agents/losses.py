@@ -1,11 +1,11 @@
 """Q-attention TD learning as pure functions over a leading batch axis (docs/method.md sections 2 and 10).
 
 One layer scores a translation Q-map (N, S, S, S) and K discrete heads packed in one vector (N, sum(bins)):
-three 72-bin rotation axes and 2 gripper states for NBP, theta and relative-phi bins for NBV. As the
-released `QAttentionAgent.update`: the double-DQN next value is the target net's Q at the online net's
-argmax, averaged over the translation and the K heads; the target r + gamma (1 - terminal) v' is
-clamped at 0 (1-step as released; m-step rows, `returns`, bootstrap with gamma^m); the TD error is the Huber loss of each chosen Q against that one target, averaged over the
-1 + K columns; an L1 penalty on every Q value is added; the loss is weighted by the PER importance
+three 72-bin rotation axes and 2 gripper states for NBP, theta and relative-phi bins for NBV. As the released
+`QAttentionAgent.update`: the double-DQN next value is the target net's Q at the online net's argmax, averaged over
+the translation and the K heads; the target r + gamma (1 - terminal) v' is clamped at 0 (1-step as released; m-step
+rows, `returns`, bootstrap with gamma^m); the TD error is the Huber loss of each chosen Q against that one target,
+averaged over the 1 + K columns; an L1 penalty on every Q value is added; the loss is weighted by the PER importance
 weights; the priority is sqrt(mean Huber delta), normalised by its batch maximum.
 Not in the released code: DQfD's large-margin loss (`large_margin`) on the demo rows, added with weight
 `margin_lambda` (0, i.e. off, in every method and profile unless set).
@@ -108,7 +108,8 @@ def l1_q_regulariser(q_map: torch.Tensor, head_q: torch.Tensor, l1_lambda: float
 
 def large_margin(q_map: torch.Tensor, head_q: torch.Tensor, index: torch.Tensor, bins: torch.Tensor,
                  head_bins: Sequence[int], margin: float) -> torch.Tensor:
-    """DQfD's supervised large-margin loss (N,): max_a [Q(a) + margin * (a != a_E)] - Q(a_E), averaged over 1 + K columns."""
+    """DQfD's supervised large-margin loss (N,): max_a [Q(a) + margin * (a != a_E)] - Q(a_E), averaged over 1 + K
+    columns."""
     columns = [(q_map.flatten(1), flat_voxel(index, q_map.shape[-1]))]
     columns += [(h, bins[:, k]) for k, h in enumerate(split_heads(head_q, head_bins))]
     best = torch.stack([(q + torch.full_like(q, margin).scatter(1, a[:, None], 0.0)).amax(-1) for q, a in columns], -1)

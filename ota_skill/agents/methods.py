@@ -56,7 +56,8 @@ class MethodConfig:
     augmentation: bool
     """Viewpoint-aware demo augmentation T_a (paper Sec. IV-C); False keeps the raw keyframe transitions."""
     augment_every_n: int
-    """Stride of re-sampled start / post-NBV frames [frames]; 1 = every 10 deg sweep step (released every 10 of 1 deg)."""
+    """Stride of re-sampled start / post-NBV frames [frames]; 1 = every 10 deg sweep step (released: every 10 of
+    1 deg)."""
     roi_jitter: float
     """ROI label jitter as a fraction of the 0.15 m crop half extent [-] (released 0.65; C2FARM 0.75)."""
     aux_rewards: bool
@@ -68,7 +69,8 @@ class MethodConfig:
     online: bool
     """Collect online episodes while training (False for BC: demos only)."""
     explore_std: float
-    """Std of the rounded Gaussian noise on chosen voxel indices in training rollouts [voxels]; 0 = greedy (released)."""
+    """Std of the rounded Gaussian noise on chosen voxel indices in training rollouts [voxels]; 0 = greedy
+    (released)."""
     viewpoint_grid: str
     """Viewpoint grid (`ota_skill.sim.viewpoints.GRIDS`): `paper` or `released`."""
     nbv_lr: float
@@ -164,9 +166,9 @@ class MethodConfig:
         return asdict(self)
 
     @classmethod
-    def from_dict(cls, values: dict) -> "MethodConfig":
-        """Build from a dict holding every field (a field of `ADDED_FIELD_DEFAULTS` may be absent: a config stored before
-        it existed); unknown or missing keys are an error."""
+    def from_dict(cls, values: dict) -> MethodConfig:
+        """Build from a dict holding every field (a field of `ADDED_FIELD_DEFAULTS` may be absent: a config stored
+        before it existed); unknown or missing keys are an error."""
         values = {**ADDED_FIELD_DEFAULTS, **values}
         names = {f.name for f in fields(cls)}
         unknown, missing = sorted(set(values) - names), sorted(names - set(values))
@@ -201,4 +203,5 @@ def load_method(name: str, root: Path | str = BASELINES_DIR) -> MethodConfig:
         return replace(base, name=name, demos=DEMO_VARIANTS[name],
                        description=f"Ours trained with {DEMO_VARIANTS[name]} demos (derived from ours.json).")
     known = sorted(p.stem for p in root.glob("*.json"))
-    raise ValueError(f"unknown method {name!r}: use one of {known} or a name of ota_skill.names.ABLATIONS / DEMO_VARIANTS")
+    raise ValueError(f"unknown method {name!r}: use one of {known} or a name of ota_skill.names.ABLATIONS / "
+                     "DEMO_VARIANTS")

@@ -1,4 +1,5 @@
-"""Prioritised experience replay (PER, Schaul et al. 2016) as the released code's YARR buffer (docs/method.md section 2).
+"""Prioritised experience replay (PER, Schaul et al. 2016) as the released code's YARR buffer (docs/method.md
+section 2).
 
 Stored fields are declared once as `ReplayElement`s; `terminal` (the episode ended: no bootstrap) and
 `timeout` (the episode was cut: bootstrap) are always stored, apart. Sampling is proportional to the

@@ -50,8 +50,9 @@ def interaction_reward(executed: torch.Tensor, gripper_position: torch.Tensor, r
                        radius: float = REACH_RADIUS) -> torch.Tensor:
     """r_i (N,) of an online step: +value reachable and non-empty, 0 reachable but empty, -value unreachable.
 
-    executed (N,) bool: the act step's path ran (not an invalid action; a blocked motion counts); gripper_position (N, 3): achieved gripper position
-    (m, world); roi (N, 3): the NBV's ROI centre (m, world); nonempty (N,) bool: from `roi_nonempty`.
+    executed (N,) bool: the act step's path ran (not an invalid action; a blocked motion counts); gripper_position
+    (N, 3): achieved gripper position (m, world); roi (N, 3): the NBV's ROI centre (m, world); nonempty (N,) bool:
+    from `roi_nonempty`.
     """
     reachable = executed.bool() & ((gripper_position - roi).norm(dim=-1) <= radius)
     inside = torch.where(nonempty.bool(), value, 0.0).to(gripper_position.dtype)

@@ -8,8 +8,9 @@ into one world point cloud and builds the 12-d proprio vector. `act` answers the
 (`obs["extra"]["phase"]`): a viewpoint (N, 2) in observe, a pose (N, 8) in act; the replay fields of
 the current step accumulate in `step_rows`. `update` is the double-DQN update of both layers (`td`)
 or the cross-entropy of their Q-maps and heads against the demo actions (`bc`, `bc_loss`).
-`TrainedPolicy` is the evaluation-facing face (it implements `ota_skill.evaluation.evaluator.Policy`): `reset`, `observe(obs) -> view`, `act(obs) -> pose`, `roi`;
-`load_policy(run_dir)` builds it from a training run's config and checkpoint, without the trainer.
+`TrainedPolicy` is the evaluation-facing face (it implements `ota_skill.evaluation.evaluator.Policy`): `reset`,
+`observe(obs) -> view`, `act(obs) -> pose`, `roi`; `load_policy(run_dir)` builds it from a training run's config and
+checkpoint, without the trainer.
 """
 
 from __future__ import annotations
@@ -30,12 +31,12 @@ from ota_skill.agents.discretise import normalise_viewpoint
 from ota_skill.agents.methods import MethodConfig
 from ota_skill.agents.nbp import NBPAgent, NBPConfig
 from ota_skill.agents.nbv import NBVAgent, NBVConfig
-from ota_skill.utils.files import atomic_path
 from ota_skill.agents.qattention import DEMO, TASK_REWARD, LayerAgent, QAttentionConfig, aligned_inputs
-from ota_skill.agents.scene import ROIAgent, SceneAgent
 from ota_skill.agents.returns import RETURN_STEPS, n_step_rows
+from ota_skill.agents.scene import ROIAgent, SceneAgent
 from ota_skill.sim.active_env import ActiveCameraEnv, Phase
 from ota_skill.sim.viewpoints import GRIDS
+from ota_skill.utils.files import atomic_path
 from ota_skill.vision.pointcloud import obs_point_cloud
 
 SCENE_BOUNDS = ActiveCameraEnv.SCENE_BOUNDS
@@ -50,7 +51,8 @@ def bc_loss(q_map: torch.Tensor, head_q: torch.Tensor, index: torch.Tensor, bins
             head_bins: tuple[int, ...]) -> torch.Tensor:
     """Cross-entropy (N,) of the Q-map (as logits over all voxels) and each head, averaged over the 1 + K terms."""
     terms = [F.cross_entropy(q_map.flatten(1), losses.flat_voxel(index, q_map.shape[-1]), reduction="none")]
-    terms += [F.cross_entropy(h, bins[:, k], reduction="none") for k, h in enumerate(losses.split_heads(head_q, head_bins))]
+    heads = losses.split_heads(head_q, head_bins)
+    terms += [F.cross_entropy(h, bins[:, k], reduction="none") for k, h in enumerate(heads)]
     return torch.stack(terms, -1).mean(-1)
 
 

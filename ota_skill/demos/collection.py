@@ -11,7 +11,6 @@ from __future__ import annotations
 import time
 
 from ota_skill import tasks
-
 from ota_skill.versions import task_version
 
 from .record import record_demo

@@ -16,8 +16,8 @@ from __future__ import annotations
 import json
 from pathlib import Path
 
-from ota_skill.utils.files import atomic_write_text
 from ota_skill.evaluation.metrics import EpisodeRecord
+from ota_skill.utils.files import atomic_write_text
 
 FOLDER = "episodes"
 """Folder of the per-episode records, beside `results.csv`."""

@@ -32,11 +32,11 @@ import torch
 from mani_skill.utils.structs.pose import Pose
 
 from ota_skill import tasks
-from ota_skill.protocol import eval_seeds
 from ota_skill.evaluation.metrics import EpisodeRecord
+from ota_skill.evaluation.visibility import DemoProgress, visible_share
+from ota_skill.protocol import eval_seeds
 from ota_skill.sim import ActiveCameraEnv, Status, reset_envs
 from ota_skill.sim.executor import flip_about_tool_axis, rotation_error
-from ota_skill.evaluation.visibility import DemoProgress, visible_share
 from ota_skill.vision import ROI_SIZE, view_roi_entropy
 from ota_skill.vision.occupancy import OccupancyConfig
 
@@ -112,7 +112,7 @@ class EpisodeInProgress:
     """What one env's running episode has recorded so far: its seed, reset view, demo progress and step lists."""
 
     def __init__(self, base: ActiveCameraEnv, env_index: int, episode: int, seed: int,
-                 video: "EpisodeVideo | None" = None):
+                 video: EpisodeVideo | None = None):
         self.env_index, self.episode, self.seed, self.video = env_index, episode, seed, video
         self.initial_view = base.viewpoint[env_index:env_index + 1].clone()
         self.initial_viewpoint = tuple(self.initial_view[0].tolist()) if base.observe_enabled else ()
@@ -234,7 +234,7 @@ def _step_all(env, policy: Policy, obs: dict, running: list[EpisodeInProgress | 
     return obs
 
 
-def run_episode(env, policy: Policy, seed: int, video: "EpisodeVideo | None" = None) -> EpisodeRecord:
+def run_episode(env, policy: Policy, seed: int, video: EpisodeVideo | None = None) -> EpisodeRecord:
     """One evaluation episode of a policy on a (num_envs = 1) environment; `video` records it when given."""
     return run_episodes(env, policy, [seed], [video] if video is not None else None)[0]
 

@@ -17,9 +17,9 @@ Conventions shared by all metrics, where the paper leaves room:
 Beyond the paper, `LOOKING` says what looking cost: camera travel on the viewpoint sphere, views
 per episode and per success, and how much of its target the view an act step was chosen from showed.
 """
-from dataclasses import asdict, dataclass
 import functools
 import math
+from dataclasses import asdict, dataclass
 
 from ota_skill.protocol import MAX_STEPS
 
@@ -76,7 +76,8 @@ class EpisodeRecord:
     waypoints: tuple[str, ...] = ()
     """Per step: the demo waypoint (`Keyframe.name`) the episode had not reached yet: its phase of the task."""
     target_objects: tuple[str, ...] = ()
-    """Per step: the task object that waypoint acts on (`ota_skill.evaluation.visibility`); empty exactly when `waypoints` is."""
+    """Per step: the task object that waypoint acts on (`ota_skill.evaluation.visibility`); empty exactly when
+    `waypoints` is."""
     visibility: tuple[float, ...] = ()
     """Per step: share of the target object's pixels visible in the view the act was chosen from, 0..1."""
 

@@ -104,7 +104,8 @@ class RecordOTAEpisode(RecordEpisode):
         super().close()
 
 
-def record_with_maniskill(env: gym.Env, output_dir: str, every: int = CONTROL_STEPS_PER_FRAME, **kwargs) -> RecordOTAEpisode:
+def record_with_maniskill(env: gym.Env, output_dir: str, every: int = CONTROL_STEPS_PER_FRAME,
+                          **kwargs) -> RecordOTAEpisode:
     """An OTA env wrapped for ManiSkill's `RecordEpisode` (its keyword arguments: `save_trajectory`, `save_video`,
     `trajectory_name`, `video_fps`, ...); make the env with a `render_mode` (e.g. "rgb_array") to save videos."""
     return RecordOTAEpisode(PhaseActions(env), output_dir, every=every, **kwargs)

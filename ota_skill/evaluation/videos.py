@@ -22,8 +22,8 @@ import imageio_ffmpeg
 import numpy as np
 from mani_skill.utils.visualization.misc import put_text_on_image, tile_images
 
-from ota_skill.utils.files import atomic_path
 from ota_skill.protocol import MAX_STEPS
+from ota_skill.utils.files import atomic_path
 
 CONTROL_STEPS_PER_FRAME = 5
 """Control steps between two motion frames (0.25 s of simulated time at the envs' 20 Hz control rate)."""

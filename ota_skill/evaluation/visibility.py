@@ -1,10 +1,10 @@
 """The target's visibility: which task object each demo waypoint acts on, and how much of it a view shows.
 
 At an act step the *target* is the task object of the next demo waypoint the episode has not
-reached (`DemoProgress`). The demo's waypoints are the task's `demo_keyframes`, taken once after
-reset as the demo recorder takes them; each is assigned the task object nearest its tool position
-(the distance to the nearest of the object's collision shapes, each as its oriented bounding box;
-inside several, the smallest box wins, so a handle wins over the drawer front it sits on). A waypoint counts as reached once an act step ends with the tool within
+reached (`DemoProgress`). The demo's waypoints are the task's `demo_keyframes`, taken once after reset as the demo
+recorder takes them; each is assigned the task object nearest its tool position (the distance to the nearest of the
+object's collision shapes, each as its oriented bounding box; inside several, the smallest box wins, so a handle
+wins over the drawer front it sits on). A waypoint counts as reached once an act step ends with the tool within
 `REACHED` of it; then the next one is the target (the last one stays the target).
 
 The target's visibility in a camera (`visible_share`) is the number of its segmentation pixels in

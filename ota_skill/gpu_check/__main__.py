@@ -17,7 +17,8 @@ from ota_skill.gpu_check.measurements import PARTS
 
 
 def main(argv=None) -> int:
-    p = argparse.ArgumentParser(prog="python -m ota_skill.gpu_check", description="every GPU path checked in one run, written as one JSON report")
+    p = argparse.ArgumentParser(prog="python -m ota_skill.gpu_check",
+                                description="every GPU path checked in one run, written as one JSON report")
     p.add_argument("--cpu", action="store_true", help="the same steps on this machine at num_envs 1, smoke profile")
     p.add_argument("--out", default=os.path.join(os.environ.get("OUT", "."), "gpu_check.json"),
                    help="the JSON report (default $OUT/gpu_check.json, else ./gpu_check.json)")

@@ -17,8 +17,8 @@ import xml.etree.ElementTree as ElementTree
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from ota_skill.utils.files import atomic_write_text
 from ota_skill.gpu_check.measurements import METHOD, TASK, YARDSTICK
+from ota_skill.utils.files import atomic_write_text
 
 GPU_COUNTS = (1, 16, 64, 256)
 """num_envs of the throughput rows on a GPU."""

@@ -1,4 +1,5 @@
-"""The measurements of the GPU check (`ota_skill.gpu_check`, run by `ota_skill.gpu_check.check`), each run in a child process by `PARTS` name.
+"""The measurements of the GPU check (`ota_skill.gpu_check`), each run in a child process by `PARTS` name (by
+`ota_skill.gpu_check.check`).
 
 `part_probe` (versions, CUDA, SAPIEN's render devices), `part_throughput` (one env at one num_envs: observe
 and act steps of `TASK`, or steps of the `YARDSTICK`), `part_training` (a short run of `METHOD` at the check's
@@ -234,7 +235,8 @@ def part_evaluation(gpu: bool, num_envs: int, episodes: int) -> dict:
     start = time.perf_counter()
     records = evaluate(TrainedPolicy(stack), TASK, 0, episodes, num_envs=num_envs)
     seconds = time.perf_counter() - start
-    return {"num_envs": num_envs, "episodes": len(records), "seconds": seconds, "seconds_per_episode": seconds / episodes,
+    return {"num_envs": num_envs, "episodes": len(records), "seconds": seconds,
+            "seconds_per_episode": seconds / episodes,
             "act_steps": sum(r.length for r in records), "ends": dict(Counter(r.end for r in records)),
             "seeds_in_order": [r.env_seed for r in records] == sorted(r.env_seed for r in records)}
 

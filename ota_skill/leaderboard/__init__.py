@@ -31,16 +31,24 @@ Modules, by concern (this package re-exports their public names):
 - `figures`: the PNGs and the data each plots. `generate`: `render` and `check`. `cli`: the command line.
 """
 from ota_skill.leaderboard.cli import main
+from ota_skill.leaderboard.csv_rows import result_row, viewpoint_rows
 from ota_skill.leaderboard.display import SHORT_MARK, SUBMISSION_MARK
 from ota_skill.leaderboard.figures import FIGURE_PREFIXES, FIGURE_TOLERANCE
 from ota_skill.leaderboard.generate import check, render
 from ota_skill.leaderboard.paper import PAPER, TABLES, read_paper_results
-from ota_skill.leaderboard.csv_rows import result_row, viewpoint_rows
-from ota_skill.leaderboard.schema import (PROFILES, RESULTS_KEY, RESULTS_LAYOUTS, RESULTS_SCHEMA,
-                                          RESULTS_SCHEMA_VERSION, VIEWPOINTS_SCHEMA, VIEWPOINTS_UNIQUE, Column,
-                                          LeaderboardError, schema_markdown)
-from ota_skill.leaderboard.store import (read_records, read_results, read_viewpoints, upsert_rows,
-                                         upsert_viewpoints)
+from ota_skill.leaderboard.schema import (
+                                          PROFILES,
+                                          RESULTS_KEY,
+                                          RESULTS_LAYOUTS,
+                                          RESULTS_SCHEMA,
+                                          RESULTS_SCHEMA_VERSION,
+                                          VIEWPOINTS_SCHEMA,
+                                          VIEWPOINTS_UNIQUE,
+                                          Column,
+                                          LeaderboardError,
+                                          schema_markdown,
+)
+from ota_skill.leaderboard.store import read_records, read_results, read_viewpoints, upsert_rows, upsert_viewpoints
 
 __all__ = ["FIGURE_PREFIXES", "FIGURE_TOLERANCE", "PAPER", "PROFILES", "RESULTS_KEY", "RESULTS_LAYOUTS",
            "RESULTS_SCHEMA", "RESULTS_SCHEMA_VERSION", "SHORT_MARK", "SUBMISSION_MARK", "TABLES", "VIEWPOINTS_SCHEMA",

@@ -3,10 +3,10 @@ import argparse
 import sys
 from pathlib import Path
 
-from ota_skill.utils.cli import ERROR_EXIT, run_command
 from ota_skill.leaderboard.generate import check, render
 from ota_skill.leaderboard.readme import check_readme, write_readme
 from ota_skill.leaderboard.schema import RESULTS_SCHEMA, VIEWPOINTS_SCHEMA, LeaderboardError, schema_markdown
+from ota_skill.utils.cli import ERROR_EXIT, run_command
 
 
 def parser() -> argparse.ArgumentParser:

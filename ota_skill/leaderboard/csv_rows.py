@@ -6,8 +6,8 @@ import subprocess
 from pathlib import Path
 
 from ota_skill import __version__
-from ota_skill.leaderboard.schema import LeaderboardError
 from ota_skill.evaluation.metrics import LOOKING, METRICS, EpisodeRecord
+from ota_skill.leaderboard.schema import LeaderboardError
 
 PACKAGE_DIR = Path(__file__).resolve().parents[1]
 """The `ota_skill` folder: in a checkout, the repository root is its parent."""

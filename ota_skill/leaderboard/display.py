@@ -18,7 +18,8 @@ def markdown_table(df: pd.DataFrame) -> str:
     """A GitHub markdown table of a frame's string cells (no `tabulate` dependency)."""
     def line(cells: Iterable[object]) -> str:
         return "| " + " | ".join(str(c).replace("|", "\\|") for c in cells) + " |"
-    return "\n".join([line(df.columns), line("---" for _ in df.columns), *(line(r) for r in df.itertuples(index=False))])
+    rows = (line(r) for r in df.itertuples(index=False))
+    return "\n".join([line(df.columns), line("---" for _ in df.columns), *rows])
 
 
 def method_label(method: str, submission: bool) -> str:

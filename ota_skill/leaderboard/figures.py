@@ -6,10 +6,10 @@ import numpy as np
 import pandas as pd
 from matplotlib.figure import Figure
 
-from ota_skill.utils.files import atomic_write, atomic_write_text
-from ota_skill.leaderboard.display import method_label, present_runs
 from ota_skill.evaluation.metrics import EpisodeRecord, episode_values
+from ota_skill.leaderboard.display import method_label, present_runs
 from ota_skill.names import KNOWN_METHODS, TASK_TITLES
+from ota_skill.utils.files import atomic_write, atomic_write_text
 
 FIGURE_PREFIXES = ("result_proportion_", "viewpoints_", "looking_")
 """Names of the generated figures; `render` removes files of these names that it no longer generates."""

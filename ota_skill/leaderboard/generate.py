@@ -3,13 +3,19 @@ order, fixed PNG metadata); `check` compares what is committed with a fresh `ren
 import tempfile
 from pathlib import Path
 
-from ota_skill.utils.files import atomic_write_text
-from ota_skill.leaderboard.figures import (FIGURE_PREFIXES, FIGURE_TOLERANCE, looking_figure, proportion_figure,
-                                           viewpoint_figure)
+from ota_skill.leaderboard.figures import (
+    FIGURE_PREFIXES,
+    FIGURE_TOLERANCE,
+    looking_figure,
+    proportion_figure,
+    viewpoint_figure,
+)
 from ota_skill.leaderboard.schema import PROFILES
 from ota_skill.leaderboard.store import read_records, read_results, read_viewpoints
 from ota_skill.leaderboard.tables import LEGEND, profile_section
 from ota_skill.names import TASKS
+from ota_skill.utils.files import atomic_write_text
+
 
 def render(results_csv: str | Path, out_dir: str | Path, viewpoints_csv: str | Path | None = None) -> Path:
     """Write `LEADERBOARD.md` and `figures/` under `out_dir` from the CSVs and records; returns the markdown path.

@@ -13,10 +13,10 @@ from pathlib import Path
 
 import pandas as pd
 
-from ota_skill.utils.files import atomic_write_text
 from ota_skill.leaderboard.display import markdown_table
 from ota_skill.leaderboard.paper import read_paper_results
 from ota_skill.names import METHODS, paper_name
+from ota_skill.utils.files import atomic_write_text
 
 CAMERAS = ("front", "overhead", "wrist")
 """The fixed cameras of the VOR table, in its column order."""

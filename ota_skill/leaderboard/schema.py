@@ -4,11 +4,11 @@ from dataclasses import dataclass
 
 import pandas as pd
 
-from ota_skill.training import profiles
-from ota_skill.leaderboard.display import SUBMISSION_MARK, markdown_table
 from ota_skill.evaluation.metrics import LOOKING, METRICS
-from ota_skill.protocol import MAX_STEPS
+from ota_skill.leaderboard.display import SUBMISSION_MARK, markdown_table
 from ota_skill.names import TASKS
+from ota_skill.protocol import MAX_STEPS
+from ota_skill.training import profiles
 
 PROFILES: tuple[str, ...] = tuple(profiles.PROFILES)
 """Budget profiles of `python -m ota_skill.bench --profile`, smallest first."""
@@ -109,7 +109,8 @@ RESULTS_SCHEMA: tuple[Column, ...] = _KEY_COLUMNS + (
     Column("demos", "int", "demonstrations per task used in training", low=0),
     Column("device", "str", "where it ran, e.g. `cpu` or `cuda (NVIDIA H100)`"),
     Column("package_version", "str", "`ota_skill.__version__`"),
-    Column("git_commit", "str", "commit of the code loaded by the run, `+dirty` with uncommitted changes (`unknown` outside git)"),
+    Column("git_commit", "str", "commit of the code loaded by the run, `+dirty` with uncommitted changes "
+                                "(`unknown` outside git)"),
     Column("date", "date", "when the evaluation finished"),
     Column("run_id", "str", "id of the run, linking the row to its logs and checkpoints"),
     Column("code_version", "str", "`<training>.<evaluation>` code versions (`ota_skill.versions`; the first is also "

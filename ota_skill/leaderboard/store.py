@@ -15,11 +15,18 @@ import numpy as np
 import pandas as pd
 
 from ota_skill.evaluation import episodes
-from ota_skill.utils.files import atomic_write, remove_stale_temps
-from ota_skill.leaderboard.schema import (RESULTS_KEY, RESULTS_LAYOUTS, RESULTS_SCHEMA, VIEWPOINTS_SCHEMA,
-                                          VIEWPOINTS_UNIQUE, Column, LeaderboardError)
 from ota_skill.evaluation.metrics import LOOKING, METRICS, EpisodeRecord, summarise
+from ota_skill.leaderboard.schema import (
+    RESULTS_KEY,
+    RESULTS_LAYOUTS,
+    RESULTS_SCHEMA,
+    VIEWPOINTS_SCHEMA,
+    VIEWPOINTS_UNIQUE,
+    Column,
+    LeaderboardError,
+)
 from ota_skill.names import KNOWN_METHODS
+from ota_skill.utils.files import atomic_write, remove_stale_temps
 
 
 def _read_raw(path: Path) -> pd.DataFrame:

@@ -6,12 +6,12 @@ from dataclasses import dataclass
 import numpy as np
 import pandas as pd
 
-from ota_skill.training import profiles
 from ota_skill.evaluation.intervals import bootstrap_interval
-from ota_skill.leaderboard.display import SHORT_MARK, estimate
 from ota_skill.evaluation.metrics import EpisodeRecord, episode_values
-from ota_skill.protocol import MAX_STEPS
+from ota_skill.leaderboard.display import SHORT_MARK, estimate
 from ota_skill.names import TASKS
+from ota_skill.protocol import MAX_STEPS
+from ota_skill.training import profiles
 
 _BINARY = ("sr", "ef", "to")
 """Rates of an outcome per episode: a row's rate and episode count give its episodes' outcomes exactly."""

@@ -21,6 +21,8 @@ DARK: Color = (0.15, 0.15, 0.17, 1.0)
 RED: Color = (0.8, 0.15, 0.1, 1.0)
 WHITE: Color = (0.92, 0.92, 0.9, 1.0)
 """Colours used across the tasks (rgba)."""
+ORIGIN = sapien.Pose()
+"""The identity pose: a body's default initial pose (one shared instance; nothing here changes it)."""
 
 
 @dataclass(frozen=True)
@@ -79,7 +81,7 @@ def _add_shapes(builder, shapes: list[Shape], friction: float, density: float) -
 
 
 def build_body(scene: ManiSkillScene, name: str, shapes: list[Shape], body_type: str = "dynamic",
-               initial_pose: sapien.Pose = sapien.Pose(), friction: float = 1.0,
+               initial_pose: sapien.Pose = ORIGIN, friction: float = 1.0,
                density: float = 500.0) -> Actor:
     """A rigid body made of primitives; body_type is 'dynamic', 'kinematic' or 'static'."""
     builder = scene.create_actor_builder()
@@ -108,7 +110,7 @@ class Link:
 
 
 def build_articulated(scene: ManiSkillScene, name: str, root_shapes: list[Shape], links: list[Link],
-                      initial_pose: sapien.Pose = sapien.Pose(), friction: float = 1.0,
+                      initial_pose: sapien.Pose = ORIGIN, friction: float = 1.0,
                       density: float = 500.0) -> Articulation:
     """A fixed-root articulated object: a root body plus links on prismatic or revolute joints."""
     builder = scene.create_articulation_builder()

@@ -118,7 +118,7 @@ def slerp(q0: torch.Tensor, q1: torch.Tensor, t: torch.Tensor) -> torch.Tensor:
 class Executor:
     """Drives the arm of an ActiveCameraEnv to gripper targets; one status per environment."""
 
-    def __init__(self, env: "ActiveCameraEnv", config: ExecutorConfig = ExecutorConfig()):
+    def __init__(self, env: ActiveCameraEnv, config: ExecutorConfig = ExecutorConfig()):
         self.env, self.cfg = env, config
         agent = env.agent
         self.robot = agent.robot

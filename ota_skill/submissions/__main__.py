@@ -6,8 +6,8 @@ import argparse
 import sys
 from pathlib import Path
 
-from ota_skill.utils.cli import ERROR_EXIT, run_command
 from ota_skill.submissions.remote import Limits
+from ota_skill.utils.cli import ERROR_EXIT, run_command
 
 
 def _limits(args) -> Limits:

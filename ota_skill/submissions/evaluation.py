@@ -19,8 +19,8 @@ from pathlib import Path
 
 from tqdm import tqdm
 
-from ota_skill.evaluation import episodes as episode_files
 from ota_skill import leaderboard
+from ota_skill.evaluation import episodes as episode_files
 from ota_skill.evaluation.metrics import EpisodeRecord, summarise
 from ota_skill.names import TASKS
 from ota_skill.submissions import seeds as seed_sets

@@ -19,9 +19,9 @@ from pathlib import Path
 from safetensors.torch import save_file
 
 from ota_skill.agents.checkpoint import CHECKPOINT, read_checkpoint
-from ota_skill.utils.files import atomic_write_text
 from ota_skill.submissions.errors import SubmissionError
 from ota_skill.submissions.manifest import MANIFEST, read_manifest, taken
+from ota_skill.utils.files import atomic_write_text
 
 POLICY_CODE = '''"""An ota-skill training run exported as a submission (`python3 -m ota_skill.submissions export`).
 

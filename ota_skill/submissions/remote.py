@@ -188,7 +188,8 @@ class RemotePolicy:
             self._conn.send_bytes(wire.encode(request))
         except (BrokenPipeError, OSError) as e:
             self.close()
-            raise SubmissionError(f"the policy process is gone ({e}; {_death(self._process.exitcode)})", where) from None
+            death = _death(self._process.exitcode)
+            raise SubmissionError(f"the policy process is gone ({e}; {death})", where) from None
         return self._receive(where, deadline, limit)
 
     def _receive(self, where: Where, deadline: float, limit: str) -> dict:

@@ -3,8 +3,8 @@
 Public: `ota_skill.protocol.eval_seeds` (in the repository; for local development). Hidden: set
 ``OTA_HIDDEN_SEED_SALT`` (`SALT_VARIABLE`) to a secret string, kept out of the repository; episode e of
 seed index s on a task then uses env seed ``HIDDEN_SEED_BASE + sha256(salt, task, s, e) mod HIDDEN_SEED_SPAN``,
-disjoint from the demo seeds (0..) and the public ones (`ota_skill.protocol.EVAL_SEED_BASE` + ...). A hidden evaluation's
-rows carry the method name ``<name>.hidden`` (`manifest.HIDDEN_SUFFIX`), so the tables show them apart
+disjoint from the demo seeds (0..) and the public ones (`ota_skill.protocol.EVAL_SEED_BASE` + ...). A hidden
+evaluation's rows carry the method name ``<name>.hidden`` (`manifest.HIDDEN_SUFFIX`), so the tables show them apart
 from the public rows, and their notes name the seed set by the salt's `salt_id` (not the salt).
 """
 

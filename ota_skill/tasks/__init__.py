@@ -10,7 +10,6 @@ from mani_skill.utils.registration import REGISTERED_ENVS
 from ota_skill.names import ENV_IDS
 
 
-
 def _withdraw_placeholders() -> None:
     """Remove ``import ota_skill``'s placeholders (`ota_skill.registration`) from gymnasium's registry: the specs of
     our ids that ManiSkill has not registered. ManiSkill's own specs, registered below, take their place."""
@@ -21,7 +20,17 @@ def _withdraw_placeholders() -> None:
 
 _withdraw_placeholders()
 
-from . import basketball_in_hoop, meat_off_grill, meat_on_grill, open_drawer, press_switch, put_rubbish_in_bin, take_money_out_safe, unplug_charger  # noqa: E402, F401  (registers the environments)
+# registers the environments, now that the placeholders have given way
+from . import (  # noqa: E402, F401
+    basketball_in_hoop,
+    meat_off_grill,
+    meat_on_grill,
+    open_drawer,
+    press_switch,
+    put_rubbish_in_bin,
+    take_money_out_safe,
+    unplug_charger,
+)
 
 TASK_IDS = ENV_IDS
 """Task name -> registered environment id (`ota_skill.names.ENV_IDS`)."""

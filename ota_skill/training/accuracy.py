@@ -55,7 +55,8 @@ def keyframe_accuracy(policy: TrainedPolicy, task: str, seeds: list[int], root=D
             n, k = layer.layer_config.name, layer.layer_config.keys
             q_map, head_q = layer.layer.online(rows[k.voxels].to(layer.layer.device, torch.float32),
                                                rows[k.proprio].to(layer.layer.device))
-            index, bins = losses.argmax_voxel(q_map).cpu(), losses.argmax_heads(head_q, layer.layer_config.head_bins).cpu()
+            index = losses.argmax_voxel(q_map).cpu()
+            bins = losses.argmax_heads(head_q, layer.layer_config.head_bins).cpu()
             label_index, label_bins = rows[k.voxel_index], rows[k.head_bins]
             hits.setdefault(f"{n}/voxel", []).append((index == label_index).all(-1))
             hits.setdefault(f"{n}/voxel_within_1", []).append(((index - label_index).abs() <= 1).all(-1))

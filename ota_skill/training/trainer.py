@@ -14,13 +14,13 @@ docs/method.md sections 2 and 7-8; YARR's `PyTorchTrainRunner` made synchronous)
 4. Every `checkpoint_every` updates write `checkpoint.safetensors` atomically (`agents.checkpoint`: both layers
    with target nets and Adam state, the torch RNG, and in its metadata the counters and numpy RNG states).
 
-A run directory holds `config.json` (`training.config.run_config`: the resolved method config, task, seed,
-profile), the checkpoint, `metrics.jsonl` (`training.log`: one JSON object per log row: `update`, `episode`,
-`losses/...`, `train/...`) and, with `--wandb`, a wandb run (offline unless logged in; `WANDB_MODE` wins). `--resume` continues from
-the checkpoint: weights, optimiser, counters and RNG states come back; the replay is refilled from the
-demos (its online part is not checkpointed: at the paper's scale it is tens of GB), and metrics rows
-newer than the checkpoint are dropped. `agents.stack.load_policy(run_dir)` gives the evaluation-facing
-`TrainedPolicy`, without this module.
+A run directory holds `config.json` (`training.config.run_config`: the resolved method config, task, seed, profile),
+the checkpoint, `metrics.jsonl` (`training.log`: one JSON object per log row: `update`, `episode`, `losses/...`,
+`train/...`) and, with `--wandb`, a wandb run (offline unless logged in; `WANDB_MODE` wins). `--resume` continues
+from the checkpoint: weights, optimiser, counters and RNG states come back; the replay is refilled from the demos
+(its online part is not checkpointed: at the paper's scale it is tens of GB), and metrics rows newer than the
+checkpoint are dropped. `agents.stack.load_policy(run_dir)` gives the evaluation-facing `TrainedPolicy`, without
+this module.
 
 Profiles (`training.profiles`) override the scale fields of a method config and may scale its learning
 rates: `paper` (the released settings; for a CUDA GPU), `quick` (the CPU default, about 2 minutes for one
