@@ -95,3 +95,101 @@ print(tuple(obs["extra"]["tcp_pose"].shape))
     proc = _python(code, tmp_path)
     assert proc.returncode == 0 and proc.stdout.strip().endswith("(1, 7)"), proc.stderr
     assert "Overriding environment" not in proc.stderr
+
+
+# -- the layout ----------------------------------------------------------------------------------------
+PACKAGE = REPO / "ota_skill"
+MAX_LOOSE_MODULES = 8
+"""Modules at the top of the package besides `__init__` / `__main__` (issue 24): the commands and what all share."""
+MAX_MODULE_LINES = 400
+
+
+def _module_name(path: Path) -> str:
+    parts = path.relative_to(REPO).with_suffix("").parts
+    return ".".join(parts[:-1] if parts[-1] == "__init__" else parts)
+
+
+def import_graph() -> dict[str, dict[str, bool]]:
+    """Package module -> the package modules it imports (anywhere in it, functions included) -> whether only under
+    ``if TYPE_CHECKING:``."""
+    import ast
+
+    modules = {_module_name(p): p for p in PACKAGE.rglob("*.py")}
+
+    def target(name: str) -> str | None:
+        while name and name not in modules:
+            name = name.rpartition(".")[0]
+        return name or None
+
+    graph: dict[str, dict[str, bool]] = {}
+    for name, path in modules.items():
+        tree = ast.parse(path.read_text())
+        typing_only = {id(n) for node in ast.walk(tree) if isinstance(node, ast.If)
+                       and "TYPE_CHECKING" in ast.unparse(node.test) for b in node.body for n in ast.walk(b)}
+        here = name.split(".") if path.name == "__init__.py" else name.split(".")[:-1]
+        for node in ast.walk(tree):
+            if isinstance(node, ast.Import):
+                imported = [a.name for a in node.names]
+            elif isinstance(node, ast.ImportFrom):
+                base = ".".join(here[:len(here) - node.level + 1] + [node.module or ""]).strip(".") if node.level \
+                    else node.module
+                imported = [f"{base}.{a.name}" for a in node.names]
+            else:
+                continue
+            for t in filter(None, map(target, imported)):
+                if t != name:
+                    edges = graph.setdefault(name, {})
+                    edges[t] = edges.get(t, True) and id(node) in typing_only
+    return graph
+
+
+def circles(graph: dict[str, dict[str, bool]]) -> list[list[str]]:
+    """The strongly connected components of more than one module (Tarjan)."""
+    index: dict[str, int] = {}
+    low: dict[str, int] = {}
+    stack: list[str] = []
+    found: list[list[str]] = []
+
+    def visit(v: str) -> None:
+        index[v] = low[v] = len(index)
+        stack.append(v)
+        for w in graph.get(v, {}):
+            if w not in index:
+                visit(w)
+                low[v] = min(low[v], low[w])
+            elif w in stack:
+                low[v] = min(low[v], index[w])
+        if low[v] == index[v]:
+            component = [stack.pop()]
+            while component[-1] != v:
+                component.append(stack.pop())
+            if len(component) > 1:
+                found.append(sorted(component))
+
+    for v in list(graph):
+        if v not in index:
+            visit(v)
+    return found
+
+
+def test_at_most_one_import_circle_and_it_is_for_type_checking_only():
+    graph = import_graph()
+    found = circles(graph)
+    assert len(found) <= 1, found
+    for component in found:
+        inner = [(a, b) for a in component for b, typing_only in graph[a].items() if b in component and typing_only]
+        assert inner, f"{component}: a circle of run-time imports"
+
+
+def test_few_loose_modules_and_none_too_long():
+    loose = sorted(p.name for p in PACKAGE.glob("*.py") if p.name not in ("__init__.py", "__main__.py"))
+    assert len(loose) <= MAX_LOOSE_MODULES, loose
+    long = {str(p.relative_to(REPO)): n for p in PACKAGE.rglob("*.py") if (n := len(p.read_text().splitlines()))
+            > MAX_MODULE_LINES}
+    assert not long, long
+
+
+def test_evaluating_a_run_loads_no_training_code():
+    proc = _python("import sys, ota_skill.evaluate\n"
+                   "print(sorted(m for m in sys.modules if m.startswith('ota_skill.training.')))", REPO)
+    assert proc.returncode == 0 and proc.stdout.strip() == "[]", (proc.stdout, proc.stderr)
