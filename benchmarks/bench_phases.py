@@ -2,16 +2,17 @@
 
 Run: python3 benchmarks/bench_phases.py [--tasks press_switch,open_drawer] [--methods ours,...] [--profile quick]
      [--seed 0] [--out benchmarks/results/phases.csv]
-Each (method, task) is trained from scratch in a fresh run directory (`train.train`, demos from the cache) and
-evaluated on the profile's episodes (`evaluate.evaluate`, the benchmark's seeds), as `bench` runs it, in this one
-process with one torch thread. Per phase it records wall seconds and CPU seconds of the process (all its threads:
-the software renderer's included): `setup` is everything before the first update (envs, demos -> replay),
-`updates` the training loop (updates and the online episodes between them), `evaluation` building the
-evaluation env and its episodes. One env is made (and closed) before the first run, so that no run pays for
-creating the process's render system (as in a grid, whose workers each make it once). The yardstick is `other_share`: the share of the run's CPU seconds that is not
-the update loop (the learning-per-CPU-second issue's target: under 0.25). CPU seconds are what a shared machine
-disturbs least; wall seconds are only comparable between runs on an idle machine. One row per run is appended
-to `--out` (atomically rewritten) as soon as it finishes, with the code's commit.
+Each (method, task) is trained from scratch in a fresh run
+directory (`training.trainer.train`, demos from the cache) and evaluated on the profile's episodes
+(`evaluation.evaluator.evaluate`, the benchmark's seeds), as `bench` runs it, in this one process with one torch
+thread. Per phase it records wall seconds and CPU seconds of the process (all its threads: the software renderer's
+included): `setup` is everything before the first update (envs, demos -> replay), `updates` the training loop
+(updates and the online episodes between them), `evaluation` building the evaluation env and its episodes. One env
+is made (and closed) before the first run, so that no run pays for creating the process's render system (as in a
+grid, whose workers each make it once). The yardstick is `other_share`: the share of the run's CPU seconds that is
+not the update loop (the learning-per-CPU-second issue's target: under 0.25). CPU seconds are what a shared machine
+disturbs least; wall seconds are only comparable between runs on an idle machine. One row per run is appended to
+`--out` (atomically rewritten) as soon as it finishes, with the code's commit.
 """
 
 from __future__ import annotations
@@ -25,10 +26,14 @@ from pathlib import Path
 import pandas as pd
 import torch
 
-from ota_skill import evaluate, train
-from ota_skill.files import atomic_write_text
+from ota_skill.agents.stack import load_policy
+from ota_skill.demos.storage import DEFAULT_ROOT
+from ota_skill.evaluation.evaluator import evaluate
 from ota_skill.names import METHODS
-from ota_skill.profiles import PROFILES, get_profile
+from ota_skill.training.envs import make_env
+from ota_skill.training.profiles import PROFILES, get_profile
+from ota_skill.training.trainer import train
+from ota_skill.utils.files import atomic_write_text
 
 
 class Clock:
@@ -56,11 +61,11 @@ def timed_run(task: str, method: str, profile: str, seed: int, demo_dir: str) ->
     with tempfile.TemporaryDirectory() as tmp:
         clock = Clock()
         start = (clock.wall, clock.cpu)
-        run_dir = train.train(task, method, seed, profile, Path(tmp) / "run", demo_root=demo_dir, progress=False,
-                              callback=on_event)
+        run_dir = train(task, method, seed, profile, Path(tmp) / "run", demo_root=demo_dir, progress=False,
+                        callback=on_event)
         trained = clock.lap()
-        policy = train.load_policy(run_dir)
-        records = evaluate.evaluate(policy, task, seed, get_profile(profile).episodes)
+        policy = load_policy(run_dir)
+        records = evaluate(policy, task, seed, get_profile(profile).episodes)
         evaluation = clock.lap()
     # the first update event ends setup + one update: take that update at the loop's mean update time
     n = len(updates)
@@ -88,13 +93,13 @@ def main() -> None:
     p.add_argument("--methods", default=",".join(METHODS), help="comma-separated method names (default: all 8)")
     p.add_argument("--profile", default="quick", choices=sorted(PROFILES))
     p.add_argument("--seed", type=int, default=0, help="training seed (the evaluation seeds follow it)")
-    p.add_argument("--demo-dir", default=str(train.DEFAULT_ROOT), help="demo cache")
+    p.add_argument("--demo-dir", default=str(DEFAULT_ROOT), help="demo cache")
     p.add_argument("--out", default="benchmarks/results/phases.csv", help="CSV the rows are appended to")
     args = p.parse_args()
     torch.set_num_threads(1)
     out = Path(args.out)
     commit = git_commit()
-    train.make_env(args.tasks.split(",")[0], "front").close()  # the process's render system, held from here on
+    make_env(args.tasks.split(",")[0], "front").close()  # the process's render system, held from here on
     for task in args.tasks.split(","):
         for method in args.methods.split(","):
             row = {"git_commit": commit, **timed_run(task, method, args.profile, args.seed, args.demo_dir)}

@@ -1,7 +1,7 @@
 """What each of quick's departures from the released TD settings buys, measured side by side.
 
 Run: python3 benchmarks/quick_levers.py [--tasks press_switch open_drawer unplug_charger] [--out benchmarks/results]
-Trains Ours at quick's scale (`ota_skill.profiles`) once per variant and task, seed 0, with the variant's TD
+Trains Ours at quick's scale (`ota_skill.training.profiles`) once per variant and task, seed 0, with the variant's TD
 settings, then scores the last checkpoint as `benchmarks/learning_curve.py` does: held-out keyframe accuracy
 (demo seeds 30-39; each layer's position within one voxel, for the final waypoint and the others apart) and
 10 episodes of the benchmark's protocol (its seed-0 env seeds). Variants, each adding one change:
@@ -57,7 +57,8 @@ def train_variant(task: str, variant: str, updates: int, root: Path) -> dict:
     row = {"task": task, "variant": variant, **{c: last[k] for k, c in SCORES.items()},
            "wall_s": round(time.time() - began, 1)}
     if variant == "quick":
-        row.update(strict_evaluation(task, next(p for p in run_root.iterdir() if p.is_dir() and p.name.startswith(task))))
+        run_dir = next(p for p in run_root.iterdir() if p.is_dir() and p.name.startswith(task))
+        row.update(strict_evaluation(task, run_dir))
     return row
 
 
@@ -65,11 +66,13 @@ def strict_evaluation(task: str, run_dir: Path) -> dict:
     """SR and EF of a trained run under the old executor rule (``strict_execution=True``), same episodes."""
     import torch
 
-    from ota_skill import evaluate, metrics, tasks, train
+    from ota_skill import tasks
+    from ota_skill.agents.stack import load_policy
+    from ota_skill.evaluation import evaluator, metrics
     torch.set_num_threads(1)
-    policy = train.load_policy(run_dir)
+    policy = load_policy(run_dir)
     env = tasks.make(task, camera_set=policy.camera_set, render_backend="cpu", strict_execution=True)
-    summary = metrics.summarise(evaluate.evaluate(policy, task, 0, 10, env=env))
+    summary = metrics.summarise(evaluator.evaluate(policy, task, 0, 10, env=env))
     env.close()
     return {"strict_sr": summary["sr"], "strict_ef": summary["ef"]}
 
@@ -81,7 +84,7 @@ def main() -> None:
     p.add_argument("--runs", default="runs/quick_levers", help="root of the training runs")
     p.add_argument("--out", default=str(HERE / "results"), help="folder of quick_levers.csv")
     args = p.parse_args()
-    from ota_skill.profiles import PROFILES
+    from ota_skill.training.profiles import PROFILES
     updates = args.updates or PROFILES["quick"].overrides["updates"]
     jobs = [(t, v) for t in args.tasks for v in VARIANTS]
     with ThreadPoolExecutor(max_workers=2) as pool:
@@ -89,7 +92,7 @@ def main() -> None:
     df = pd.DataFrame(rows)
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
-    from ota_skill.files import atomic_write_text
+    from ota_skill.utils.files import atomic_write_text
     atomic_write_text(out / "quick_levers.csv", df.to_csv(index=False, float_format="%.2f"))
     print(df.to_markdown(index=False, floatfmt=".2f"))
 

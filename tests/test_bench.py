@@ -6,11 +6,13 @@ import shutil
 
 import pytest
 
-from ota_skill import bench, episodes, versions
-from ota_skill import train as train_module
-from ota_skill.bench import Run, trained
+from ota_skill import versions
 from ota_skill.bench import main as bench_main
+from ota_skill.benchmark import grid
+from ota_skill.benchmark.grid import Run, is_finished, set_aside_if_stale
+from ota_skill.evaluation import episodes
 from ota_skill.leaderboard import read_results, read_viewpoints
+from ota_skill.training import config as training_config
 
 METHODS = "ours,c2f_front,random_active"
 
@@ -35,7 +37,8 @@ def test_smoke_bench_writes_rows_and_tables(smoke_bench):
     md = (root / "lb" / "LEADERBOARD.md").read_text()
     assert "smoke" in md and "Ours" in md and "C2F (front)" in md
     for row in rows.itertuples():  # every row's episodes are recorded beside it, and agree with it
-        context, records = episodes.read_records(episodes.records_path(root / "lb" / "results.csv", "smoke", row.run_id))
+        path = episodes.records_path(root / "lb" / "results.csv", "smoke", row.run_id)
+        context, records = episodes.read_records(path)
         assert context["method"] == row.method and len(records) == 1 and records[0].env_seed == 10_000
         assert (len(records[0].viewpoints) > 0) == (row.method != "c2f_front")
     assert "### What looking costs" in md and "No row of this profile" not in md
@@ -59,8 +62,8 @@ def test_ray_executor_on_a_local_instance_writes_to_the_same_csv(smoke_bench, tm
     ray = pytest.importorskip("ray")
     root, _ = smoke_bench
     results = root / "lb" / "results.csv"
-    args = ["--tasks", "press_switch", "--methods", "c2f_front", "--profile", "smoke", "--seeds", "1", "--episodes", "1",
-            "--results", str(results), "--runs", str(tmp_path / "runs"), "--executor", "ray"]
+    args = ["--tasks", "press_switch", "--methods", "c2f_front", "--profile", "smoke", "--seeds", "1",
+            "--episodes", "1", "--results", str(results), "--runs", str(tmp_path / "runs"), "--executor", "ray"]
     before = read_results(results).set_index("method")
     try:
         assert bench_main(args) == 0
@@ -78,27 +81,30 @@ def test_a_run_trained_under_another_task_version_is_set_aside_not_reused(smoke_
     run = Run("c2f_front", "press_switch", 0, "smoke", 1)
     fresh = tmp_path / "fresh"
     shutil.copytree(run.run_dir(root / "runs"), fresh)
-    assert trained(run, fresh)
+    set_aside_if_stale(run, fresh)
+    assert is_finished(fresh)
     old = tmp_path / "old"
     shutil.copytree(fresh, old)
     config = json.loads((old / "config.json").read_text())
     config["demo_version"] = "0" * 12  # as if the task's code changed after training
     (old / "config.json").write_text(json.dumps(config))
-    assert not trained(run, old)
+    set_aside_if_stale(run, old)
+    assert not is_finished(old)
     assert not old.exists() and (tmp_path / "old.stale" / "checkpoint.safetensors").exists()
 
 
 @pytest.fixture
 def c2f_copy(smoke_bench, tmp_path, monkeypatch):
-    """A copy of the smoke bench's c2f_front run and results, and bench arguments for it; no per-process config cache."""
+    """A copy of the smoke bench's c2f_front run and results, and bench arguments for it; no per-process config
+    cache."""
     root, _ = smoke_bench
     run = Run("c2f_front", "press_switch", 0, "smoke", 1)
     shutil.copytree(run.run_dir(root / "runs"), run.run_dir(tmp_path / "runs"))
     (tmp_path / "lb").mkdir()
     shutil.copy(root / "lb" / "results.csv", tmp_path / "lb" / "results.csv")
-    monkeypatch.setattr(bench, "_run_config", bench._run_config.__wrapped__)
-    args = ["--tasks", "press_switch", "--methods", "c2f_front", "--profile", "smoke", "--seeds", "1", "--episodes", "1",
-            "--results", str(tmp_path / "lb" / "results.csv"), "--runs", str(tmp_path / "runs")]
+    monkeypatch.setattr(grid, "_run_config", grid._run_config.__wrapped__)
+    args = ["--tasks", "press_switch", "--methods", "c2f_front", "--profile", "smoke", "--seeds", "1",
+            "--episodes", "1", "--results", str(tmp_path / "lb" / "results.csv"), "--runs", str(tmp_path / "runs")]
     return run, run.run_dir(tmp_path / "runs"), args
 
 
@@ -112,7 +118,7 @@ def test_a_training_code_change_is_reported_and_retrains_the_run(c2f_copy, monke
     run, run_dir, args = c2f_copy
     old_row = c2f_row(args)
     assert old_row.code_version == run.code_version()
-    monkeypatch.setattr(train_module, "training_version", lambda config: "feedc0de0000")  # as if agents/ changed
+    monkeypatch.setattr(training_config, "training_version", lambda config: "feedc0de0000")  # as if agents/ changed
     assert bench_main(args) == 0
     out = capsys.readouterr().out
     old_training = old_row.code_version.split(".")[0]
@@ -139,13 +145,14 @@ def test_an_evaluation_code_change_re_evaluates_without_retraining(c2f_copy, mon
     assert not episodes.records_path(results, "smoke", old_id).exists()  # the replaced row's records are gone
 
 
-def test_the_cli_runs_the_importable_module(monkeypatch):
-    """`python -m ota_skill.bench` must define its runs in `ota_skill.bench` (Ray workers unpickle them there)."""
+def test_the_cli_hands_ray_runs_of_an_importable_module():
+    """`python -m ota_skill.bench` runs as `__main__`; what Ray pickles for its workers (`execute`, `Run`) is defined
+    in `ota_skill.benchmark.grid`, which they can import."""
+    import pickle
     import runpy
 
-    import ota_skill.bench as bench
-    called = []
-    monkeypatch.setattr(bench, "main", lambda argv=None: called.append(bench) or 0)
-    with pytest.raises(SystemExit) as end:
-        runpy.run_module("ota_skill.bench", run_name="__main__")
-    assert end.value.code == 0 and called == [bench]
+    cli = runpy.run_module("ota_skill.bench", run_name="ota_skill_bench_cli")  # the command's code, main not called
+    assert cli["run_all"] is grid.run_all
+    assert grid.execute.__module__ == grid.Run.__module__ == "ota_skill.benchmark.grid"
+    run = Run("ours", "press_switch", 0, "smoke", 1)
+    assert pickle.loads(pickle.dumps((grid.execute, run))) == (grid.execute, run)

@@ -77,7 +77,8 @@ class StayPut:
 
 @pytest.mark.gpu
 def test_evaluation_over_parallel_envs_resets_ended_episodes_in_place():
-    from ota_skill.evaluate import eval_seeds, evaluate
+    from ota_skill.evaluation.evaluator import evaluate
+    from ota_skill.protocol import eval_seeds
     records = evaluate(StayPut(), "press_switch", 0, N + 2, num_envs=N)  # two envs take a second episode
     assert [r.env_seed for r in records] == eval_seeds(0, N + 2)
     assert all(r.end == "timeout" and r.length == 10 and len(r.entropy_initial) == 10 for r in records)
@@ -89,8 +90,9 @@ def test_training_collects_online_episodes_from_parallel_envs(tmp_path):
     import json
     from dataclasses import replace
 
-    from ota_skill.profiles import get_profile
-    from ota_skill.train import read_checkpoint, train
+    from ota_skill.agents.checkpoint import read_checkpoint
+    from ota_skill.training.profiles import get_profile
+    from ota_skill.training.trainer import train
     smoke = get_profile("smoke")
     profile = replace(smoke, overrides={**smoke.overrides, "updates": 12, "replay_ratio": 4}, num_envs=N)
     run_dir = train("press_switch", "ours", 0, profile, tmp_path / "run", progress=False, demo_root=tmp_path / "demos")

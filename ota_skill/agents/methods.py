@@ -14,7 +14,7 @@ switches (paper Sec. V-B; docs/method.md section 9):
 A JSON file may name another method under `"extends"` and list only what differs, so each number
 is written once (in `ours.json`). Ablations (`names.ABLATIONS`) and demo-count variants
 (`names.DEMO_VARIANTS`) without a file of their own are derived from `ours`. Field values are at the
-paper's scale; a training profile (`ota_skill.profiles`) overrides the scale fields.
+paper's scale; a training profile (`ota_skill.training.profiles`) overrides the scale fields.
 """
 
 from __future__ import annotations
@@ -34,7 +34,7 @@ LOSSES = ("td", "bc")
 """Training losses: `td` = double-DQN from prioritised replay; `bc` = supervised cross-entropy on demos."""
 
 
-LATER_FIELDS = {"nbv_margin_lambda": 0.0, "nbp_margin_lambda": 0.0, "margin": 0.8}
+ADDED_FIELD_DEFAULTS = {"nbv_margin_lambda": 0.0, "nbp_margin_lambda": 0.0, "margin": 0.8}
 """Fields added after run configs were first stored (run directories, exported submissions), with the values
 that train as those runs did: a stored config without them reads as these."""
 
@@ -56,7 +56,8 @@ class MethodConfig:
     augmentation: bool
     """Viewpoint-aware demo augmentation T_a (paper Sec. IV-C); False keeps the raw keyframe transitions."""
     augment_every_n: int
-    """Stride of re-sampled start / post-NBV frames [frames]; 1 = every 10 deg sweep step (released every 10 of 1 deg)."""
+    """Stride of re-sampled start / post-NBV frames [frames]; 1 = every 10 deg sweep step (released: every 10 of
+    1 deg)."""
     roi_jitter: float
     """ROI label jitter as a fraction of the 0.15 m crop half extent [-] (released 0.65; C2FARM 0.75)."""
     aux_rewards: bool
@@ -68,7 +69,8 @@ class MethodConfig:
     online: bool
     """Collect online episodes while training (False for BC: demos only)."""
     explore_std: float
-    """Std of the rounded Gaussian noise on chosen voxel indices in training rollouts [voxels]; 0 = greedy (released)."""
+    """Std of the rounded Gaussian noise on chosen voxel indices in training rollouts [voxels]; 0 = greedy
+    (released)."""
     viewpoint_grid: str
     """Viewpoint grid (`ota_skill.sim.viewpoints.GRIDS`): `paper` or `released`."""
     nbv_lr: float
@@ -164,10 +166,10 @@ class MethodConfig:
         return asdict(self)
 
     @classmethod
-    def from_dict(cls, values: dict) -> "MethodConfig":
-        """Build from a dict holding every field (a field of `LATER_FIELDS` may be absent: a config stored before
-        it existed); unknown or missing keys are an error."""
-        values = {**LATER_FIELDS, **values}
+    def from_dict(cls, values: dict) -> MethodConfig:
+        """Build from a dict holding every field (a field of `ADDED_FIELD_DEFAULTS` may be absent: a config stored
+        before it existed); unknown or missing keys are an error."""
+        values = {**ADDED_FIELD_DEFAULTS, **values}
         names = {f.name for f in fields(cls)}
         unknown, missing = sorted(set(values) - names), sorted(names - set(values))
         if unknown or missing:
@@ -201,4 +203,5 @@ def load_method(name: str, root: Path | str = BASELINES_DIR) -> MethodConfig:
         return replace(base, name=name, demos=DEMO_VARIANTS[name],
                        description=f"Ours trained with {DEMO_VARIANTS[name]} demos (derived from ours.json).")
     known = sorted(p.stem for p in root.glob("*.json"))
-    raise ValueError(f"unknown method {name!r}: use one of {known} or a name of ota_skill.names.ABLATIONS / DEMO_VARIANTS")
+    raise ValueError(f"unknown method {name!r}: use one of {known} or a name of ota_skill.names.ABLATIONS / "
+                     "DEMO_VARIANTS")

@@ -19,7 +19,7 @@ import h5py
 import numpy as np
 import torch
 
-from ota_skill.files import atomic_path
+from ota_skill.utils.files import atomic_path
 
 from .record import DemoEpisode
 

@@ -1,6 +1,6 @@
 """Episode videos: the scene from a fixed camera beside what the policy's cameras see, the arm's motion included.
 
-`EpisodeVideo` is driven by `evaluate.run_episode`: a frame at reset, one after each observe phase
+`EpisodeVideo` is driven by `evaluator.run_episode`: a frame at reset, one after each observe phase
 (the view the policy then acts on), one every `CONTROL_STEPS_PER_FRAME` control steps while the
 executor drives the arm (through the env's ``on_control_step`` hook, as the demo recorder keeps its
 motion frames) and one when the act phase has ended. A frame is the env's human-render camera
@@ -8,7 +8,7 @@ motion frames) and one when the act phase has ended. A frame is the env's human-
 (`ota_skill.sim.cameras`, enlarged from 128 px), with a caption: task, env seed, step, phase, the demo
 waypoint the episode goes for, and the execution status once the act has ended. Frames are composed with
 ManiSkill's `tile_images` / `put_text_on_image` and written as H.264 mp4 (yuv420p) by
-`imageio_ffmpeg.write_frames` (the ffmpeg binary imageio-ffmpeg ships), atomically (`ota_skill.files`).
+`imageio_ffmpeg.write_frames` (the ffmpeg binary imageio-ffmpeg ships), atomically (`ota_skill.utils.files`).
 
 Rendering for the video changes no observation: the env renders its sensors afresh for every observation.
 """
@@ -22,8 +22,8 @@ import imageio_ffmpeg
 import numpy as np
 from mani_skill.utils.visualization.misc import put_text_on_image, tile_images
 
-from ota_skill.files import atomic_path
-from ota_skill.metrics import MAX_STEPS
+from ota_skill.protocol import MAX_STEPS
+from ota_skill.utils.files import atomic_path
 
 CONTROL_STEPS_PER_FRAME = 5
 """Control steps between two motion frames (0.25 s of simulated time at the envs' 20 Hz control rate)."""

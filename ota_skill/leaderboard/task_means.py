@@ -1,16 +1,17 @@
-"""The cells of the task tables: a method's mean over seeds per task, its bootstrap interval, its episode
-count, whether it falls short of its profile's protocol, and the averages and ranks built on them."""
+"""Each method's per-task means over seeds, the cells of the task tables: the mean, its bootstrap interval, its
+episode count, whether it falls short of its profile's protocol, and the averages and ranks built on them."""
 from collections.abc import Iterable
 from dataclasses import dataclass
 
 import numpy as np
 import pandas as pd
 
-from ota_skill import profiles
-from ota_skill.intervals import bootstrap_interval
+from ota_skill.evaluation.intervals import bootstrap_interval
+from ota_skill.evaluation.metrics import EpisodeRecord, episode_values
 from ota_skill.leaderboard.display import SHORT_MARK, estimate
-from ota_skill.metrics import MAX_STEPS, EpisodeRecord, episode_values
 from ota_skill.names import TASKS
+from ota_skill.protocol import MAX_STEPS
+from ota_skill.training import profiles
 
 _BINARY = ("sr", "ef", "to")
 """Rates of an outcome per episode: a row's rate and episode count give its episodes' outcomes exactly."""

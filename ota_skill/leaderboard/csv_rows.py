@@ -1,13 +1,13 @@
-"""Result and viewpoint rows as `bench` and the submission evaluation write them, stamped with the package
-version, the git commit of the loaded code and the date."""
+"""The rows `bench` and the submission evaluation add to ``results.csv`` and ``viewpoints.csv``: each result row
+stamped with the package version, the git commit of the loaded code and the date."""
 import datetime
 import functools
 import subprocess
 from pathlib import Path
 
 from ota_skill import __version__
+from ota_skill.evaluation.metrics import LOOKING, METRICS, EpisodeRecord
 from ota_skill.leaderboard.schema import LeaderboardError
-from ota_skill.metrics import LOOKING, METRICS, EpisodeRecord
 
 PACKAGE_DIR = Path(__file__).resolve().parents[1]
 """The `ota_skill` folder: in a checkout, the repository root is its parent."""

@@ -1,4 +1,5 @@
-"""The measurements of the GPU check (`ota_skill.gpu_check`), each run in a child process by `PARTS` name.
+"""The measurements of the GPU check (`ota_skill.gpu_check`), each run in a child process by `PARTS` name (by
+`ota_skill.gpu_check.check`).
 
 `part_probe` (versions, CUDA, SAPIEN's render devices), `part_throughput` (one env at one num_envs: observe
 and act steps of `TASK`, or steps of the `YARDSTICK`), `part_training` (a short run of `METHOD` at the check's
@@ -158,7 +159,7 @@ def check_profile(gpu: bool, updates: int):
     """The profile of the check's training run: `paper` (GPU) or `smoke` (CPU) for `updates` updates and few demos."""
     from dataclasses import replace
 
-    from ota_skill.train import get_profile
+    from ota_skill.training.profiles import get_profile
 
     base = get_profile("paper" if gpu else "smoke")
     return replace(base, name=f"{base.name}-check", overrides={**base.overrides, "updates": updates},
@@ -169,7 +170,8 @@ def part_training(gpu: bool, updates: int, demo_dir: str) -> dict:
     """Train `METHOD` on `TASK` for `updates` updates; wall time per update after the first, setup and totals."""
     import torch
 
-    from ota_skill.train import resolve, train
+    from ota_skill.training.config import resolve
+    from ota_skill.training.trainer import train
 
     profile = check_profile(gpu, updates)
     stamps: list[float] = []
@@ -204,7 +206,7 @@ def part_agents(gpu: bool, repo: str) -> dict:
 
     import torch
 
-    from ota_skill.train import resolve
+    from ota_skill.training.config import resolve
 
     spec = importlib.util.spec_from_file_location("bench_agents", Path(repo) / "benchmarks" / "bench_agents.py")
     module = importlib.util.module_from_spec(spec)
@@ -217,15 +219,15 @@ def part_agents(gpu: bool, repo: str) -> dict:
 
 
 def part_evaluation(gpu: bool, num_envs: int, episodes: int) -> dict:
-    """The evaluation protocol (`evaluate.evaluate`) of an untrained `METHOD` stack on `TASK`: `episodes` episodes,
+    """The evaluation protocol (`evaluator.evaluate`) of an untrained `METHOD` stack on `TASK`: `episodes` episodes,
     `num_envs` at a time (more than one: the GPU simulation with partial resets); wall time per episode."""
     from collections import Counter
 
     import torch
 
     from ota_skill.agents.stack import Stack, TrainedPolicy
-    from ota_skill.evaluate import evaluate
-    from ota_skill.train import resolve
+    from ota_skill.evaluation.evaluator import evaluate
+    from ota_skill.training.config import resolve
 
     torch.manual_seed(0)
     stack = Stack(resolve(METHOD, check_profile(gpu, 1)))
@@ -233,7 +235,8 @@ def part_evaluation(gpu: bool, num_envs: int, episodes: int) -> dict:
     start = time.perf_counter()
     records = evaluate(TrainedPolicy(stack), TASK, 0, episodes, num_envs=num_envs)
     seconds = time.perf_counter() - start
-    return {"num_envs": num_envs, "episodes": len(records), "seconds": seconds, "seconds_per_episode": seconds / episodes,
+    return {"num_envs": num_envs, "episodes": len(records), "seconds": seconds,
+            "seconds_per_episode": seconds / episodes,
             "act_steps": sum(r.length for r in records), "ends": dict(Counter(r.end for r in records)),
             "seeds_in_order": [r.env_seed for r in records] == sorted(r.env_seed for r in records)}
 
