@@ -26,7 +26,18 @@ from pathlib import Path
 from tqdm import tqdm
 
 from ota_skill import leaderboard
-from ota_skill.benchmark.grid import device_name, finished_ids, outdated, plan, run_all, write_rows
+from ota_skill.benchmark.grid import (
+    device_name,
+    estimate_seconds,
+    finished_ids,
+    missing_demos,
+    outdated,
+    plan,
+    record_demos,
+    resumed_share,
+    run_all,
+    write_rows,
+)
 from ota_skill.names import METHODS
 from ota_skill.submissions import SubmissionError
 from ota_skill.submissions.evaluation import discard_partials, evaluate_submission
@@ -86,19 +97,28 @@ def main(argv=None) -> int:
             p.error(str(e))
         done = finished_ids(results)
         todo = [r for r in runs if r.run_id() not in done]
-        est = len(todo) * PROFILES[args.profile].seconds_per_run
-        print(f"plan: {len(runs)} runs ({len(runs) - len(todo)} already finished), profile {args.profile}, "
-              f"{runs[0].episodes} episodes per seed, executor {args.executor}; "
-              f"estimated {est / 60:.0f} min", flush=True)
+        missing = missing_demos(todo)
+        workers = (os.cpu_count() or 1) if args.executor == "ray" and not args.ray_address else 1
+        resuming = sum(resumed_share(r, Path(args.runs)) > 0 for r in todo)
+        est = estimate_seconds(todo, Path(args.runs), workers, missing)
+        t0 = time.time()
+        print(f"plan: {len(runs)} runs ({len(runs) - len(todo)} already finished, {resuming} resume from their "
+              f"checkpoints), profile {args.profile}, {runs[0].episodes} episodes per seed, executor {args.executor}"
+              f" ({workers} worker{'s' if workers > 1 else ''}); estimated {est / 60:.0f} min"
+              f"{' on one worker of the cluster' if args.ray_address else ''}", flush=True)
         for line in outdated(results, todo):
             print(f"redo (its row is of other code or settings): {line}", flush=True)
+        if missing:
+            print(f"recording demos first: {', '.join(f'{t} ({n} seeds)' for t, n in missing.items())}", flush=True)
+            record_demos(missing, args.executor, args.ray_address)
         if args.video and len(todo) < len(runs):
             print(f"--video films the runs evaluated now; film a finished one with `python -m ota_skill.evaluate "
                   f"--run {Path(args.runs) / '<profile>/<task>/<method>/seed<k>'} --video <folder>`", flush=True)
-        t0 = time.time()
         for rows, views, recorded in tqdm(run_all(todo, args), total=len(todo), desc="runs", unit="run"):
             write_rows(results, rows, views, recorded)
-        print(f"bench: {len(todo)} runs in {(time.time() - t0) / 60:.1f} min")
+        took = time.time() - t0
+        print(f"bench: {len(todo)} runs in {took / 60:.1f} min (planned {est / 60:.0f} min, "
+              f"{100 * (took - est) / max(est, 1):+.0f}%)")
     md = leaderboard.render(results, results.parent)
     print(md.read_text().split("\n## ", 2)[1] if "\n## " in md.read_text() else md.read_text())
     return 0

@@ -48,7 +48,7 @@ def test_rerun_reuses_finished_runs(smoke_bench, capsys):
     root, args = smoke_bench
     before = read_results(root / "lb" / "results.csv")
     assert bench_main(args) == 0
-    assert "(3 already finished)" in capsys.readouterr().out
+    assert "(3 already finished, 0 resume from their checkpoints)" in capsys.readouterr().out
     assert read_results(root / "lb" / "results.csv").equals(before)
 
 
@@ -156,3 +156,13 @@ def test_the_cli_hands_ray_runs_of_an_importable_module():
     assert grid.execute.__module__ == grid.Run.__module__ == "ota_skill.benchmark.grid"
     run = Run("ours", "press_switch", 0, "smoke", 1)
     assert pickle.loads(pickle.dumps((grid.execute, run))) == (grid.execute, run)
+
+
+def test_the_plan_counts_the_demos_to_record_and_each_run_at_its_profiles_measured_time(tmp_path):
+    from ota_skill.benchmark.grid import DEMO_SECONDS, Run, estimate_seconds, missing_demos
+    from ota_skill.training.profiles import PROFILES
+
+    runs = [Run(m, "press_switch", 0, "smoke", 2) for m in ("c2f_front", "ours")]
+    assert missing_demos(runs, tmp_path / "demos") == {"press_switch": 2}  # smoke trains on 2 demos
+    est = estimate_seconds(runs, tmp_path / "runs", 2, {"press_switch": 2})
+    assert est == pytest.approx((2 * PROFILES["smoke"].seconds_per_run + 2 * DEMO_SECONDS) / 2)

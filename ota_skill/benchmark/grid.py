@@ -29,11 +29,14 @@ import torch
 from ota_skill import __version__, leaderboard, tasks
 from ota_skill.agents.checkpoint import CHECKPOINT, read_checkpoint
 from ota_skill.agents.stack import load_policy
+from ota_skill.demos.collection import collect
+from ota_skill.demos.storage import DEFAULT_ROOT
 from ota_skill.evaluation import episodes
 from ota_skill.evaluation.evaluator import evaluate
 from ota_skill.evaluation.metrics import EpisodeRecord, summarise
 from ota_skill.names import KNOWN_METHODS, METHODS, TASKS
 from ota_skill.training.config import resolve, run_config
+from ota_skill.training.demo_replay import demo_store
 from ota_skill.training.profiles import get_profile
 from ota_skill.training.trainer import train
 from ota_skill.versions import row_version
@@ -151,6 +154,48 @@ def plan(args) -> list[Run]:
         tasks.env_id(t)
     return [Run(m, t, s, args.profile, args.episodes) for m in methods for t in task_names
             for s in range(args.seeds)]
+
+
+DEMO_SECONDS = 5.0
+"""Seconds to record one scripted demo on one core (an env of its own per seed, `demos.collection`): 240 demos of
+the 8 tasks took 15.3 min as two processes sharing the cores with a training run; rounded down for an idle core."""
+
+
+def missing_demos(runs: list[Run], root=DEFAULT_ROOT) -> dict[str, int]:
+    """Per task of `runs` whose demo cache lacks some of the seeds its runs train on, how many seeds its runs take
+    (`record_demos` records the missing ones before the runs, so no two runs record the same demos)."""
+    need: dict[str, int] = {}
+    for run in runs:
+        need[run.task] = max(need.get(run.task, 0), resolve(run.method, run.profile).demos)
+    return {task: n for task, n in need.items() if not all(demo_store(task, root).has(s) for s in range(n))}
+
+
+def record_demos(missing: dict[str, int], executor: str, ray_address: str | None = None) -> None:
+    """Record the demos `missing_demos` names, one task per worker with Ray, else one task after another."""
+    if executor == "local" or len(missing) < 2:
+        for task, n in missing.items():
+            collect(task, n, quiet=True)
+        return
+    import ray
+    ray.init(address=ray_address, ignore_reinit_error=True, log_to_driver=False)
+    ray.get([ray.remote(num_cpus=1)(collect).remote(task, n, quiet=True) for task, n in missing.items()])
+
+
+def resumed_share(run: Run, runs_root: Path) -> float:
+    """The share of a run's updates its checkpoint holds (0 without one, or for one of other code or config)."""
+    run_dir = run.run_dir(runs_root)
+    if not (run_dir / CHECKPOINT).exists() or json.loads((run_dir / "config.json").read_text()) != run.config:
+        return 0.0
+    return read_checkpoint(run_dir)[1]["updates"] / run.config["config"]["updates"]
+
+
+def estimate_seconds(todo: list[Run], runs_root: Path, workers: int, missing: dict[str, int]) -> float:
+    """Wall seconds the plan should take on `workers` cores: each run at its profile's measured `seconds_per_run`
+    (a run resumed from a checkpoint for the share of its updates still to do), plus `DEMO_SECONDS` per demo
+    seed to record first (a missing seed is counted as every seed of its task: the cache is per seed, the cost
+    per task is what matters here)."""
+    runs = sum(get_profile(r.profile).seconds_per_run * (1 - resumed_share(r, runs_root)) for r in todo)
+    return (runs + DEMO_SECONDS * sum(missing.values())) / max(workers, 1)
 
 
 def finished_ids(results: Path) -> set[str]:
