@@ -52,7 +52,10 @@ def filled_buffer(layer: QAttentionLayer, n: int, rng: np.random.Generator) -> P
 
 
 def best_seconds(fns: dict[str, Callable[[], object]], iters: int, device: torch.device) -> dict[str, float]:
-    """Fastest wall time (s) of each fn over `iters` rounds, called in turn (a shared CPU only ever slows a call)."""
+    """Fastest time (s) of each fn over `iters` rounds, called in turn (a shared CPU only ever slows a call): wall
+    time on CUDA, on the CPU the calling thread's CPU time (the work runs in it at one torch thread), which other
+    processes on the cores disturb far less than wall time."""
+    clock = time.perf_counter if device.type == "cuda" or torch.get_num_threads() > 1 else time.thread_time
     times: dict[str, list[float]] = {k: [] for k in fns}
     for fn in fns.values():
         fn()  # warm-up
@@ -60,11 +63,11 @@ def best_seconds(fns: dict[str, Callable[[], object]], iters: int, device: torch
         for k, fn in fns.items():
             if device.type == "cuda":
                 torch.cuda.synchronize()
-            start = time.perf_counter()
+            start = clock()
             fn()
             if device.type == "cuda":
                 torch.cuda.synchronize()
-            times[k].append(time.perf_counter() - start)
+            times[k].append(clock() - start)
     return {k: min(v) for k, v in times.items()}
 
 
