@@ -23,37 +23,47 @@ import sys
 import time
 from pathlib import Path
 
-from tqdm import tqdm
-
-from ota_skill import leaderboard
-from ota_skill.benchmark.grid import device_name, finished_ids, outdated, plan, run_all, write_rows
-from ota_skill.names import METHODS
-from ota_skill.submissions import SubmissionError
-from ota_skill.submissions.evaluation import discard_partials, evaluate_submission
+from ota_skill.names import METHODS, RUN_LAYOUT, RUNS_ROOT, TASKS
 from ota_skill.training.profiles import PROFILES
+from ota_skill.utils.cli import prog
 
 
-def main(argv=None) -> int:
-    p = argparse.ArgumentParser(prog="python -m ota_skill.bench", description=__doc__.splitlines()[0])
+def parser() -> argparse.ArgumentParser:
+    """The command line (light: the simulator, torch and Ray load after parsing)."""
+    p = argparse.ArgumentParser(prog=prog("ota_skill.bench"), description=__doc__.splitlines()[0])
     p.add_argument("--all", action="store_true",
                    help=f"the {len(METHODS)} compared methods (ota_skill.names.METHODS) on every task")
-    p.add_argument("--tasks", help="comma-separated task names")
-    p.add_argument("--methods", help="comma-separated method names")
+    p.add_argument("--tasks", help=f"comma-separated task names (default: all {len(TASKS)}; --all overrides)")
+    p.add_argument("--methods", help="comma-separated method names: baselines/<name>.json, ablations included "
+                                     "(default: the compared methods; --all overrides)")
     p.add_argument("--seeds", type=int, help="training seeds per (method, task) (default: the profile's, "
                    f"{ {p: q.seeds for p, q in PROFILES.items()} })")
-    p.add_argument("--profile", choices=PROFILES, default="quick")
+    p.add_argument("--profile", choices=PROFILES, default="quick",
+                   help="training scale: smoke (tests), quick (the CPU leaderboard), paper (the released settings, "
+                        "for GPUs); default %(default)s")
     p.add_argument("--episodes", type=int, help="evaluation episodes per seed (default: the profile's, "
                    f"{ {p: q.episodes for p, q in PROFILES.items()} })")
-    p.add_argument("--executor", choices=("local", "ray"), default="local")
-    p.add_argument("--ray-address", help="address of an existing Ray cluster (default: a local instance)")
+    p.add_argument("--executor", choices=("local", "ray"), default="local",
+                   help="local: one run after another in this process; ray: one Ray task per (method, task, seed), "
+                        "needs the [ray] extra (default %(default)s)")
+    p.add_argument("--ray-address", help="with --executor ray: address of an existing Ray cluster, e.g. auto "
+                                         "(default: start a local instance)")
     p.add_argument("--wandb", action="store_true", help="log training runs to wandb (offline unless logged in)")
     p.add_argument("--submission", help="evaluate a community submission folder instead of training")
     p.add_argument("--resume", action="store_true",
                    help="with --submission: continue an interrupted evaluation from its per-episode records")
-    p.add_argument("--results", default="leaderboard/results.csv")
-    p.add_argument("--runs", default="runs", help="root of the training run directories")
+    p.add_argument("--results", default="leaderboard/results.csv",
+                   help="the results CSV to add rows to; LEADERBOARD.md, figures/ and episodes/ are written beside "
+                        "it (default %(default)s)")
+    p.add_argument("--runs", default=str(RUNS_ROOT),
+                   help=f"root of the training run directories, <runs>/{RUN_LAYOUT} (default %(default)s)")
     p.add_argument("--video", action="store_true",
                    help="also film every episode evaluated, into <runs>/videos/<profile>/<task>/<method>/seed<k>/")
+    return p
+
+
+def main(argv=None) -> int:
+    p = parser()
     args = p.parse_args(argv)
     if args.resume and not args.submission:
         p.error("--resume goes with --submission (a training grid resumes by itself)")
@@ -65,6 +75,13 @@ def main(argv=None) -> int:
     args.seeds = args.seeds or PROFILES[args.profile].seeds
     if args.wandb:
         os.environ.setdefault("WANDB_MODE", "offline")
+    from tqdm import tqdm
+
+    from ota_skill import leaderboard
+    from ota_skill.benchmark.grid import device_name, finished_ids, outdated, plan, run_all, write_rows
+    from ota_skill.submissions import SubmissionError
+    from ota_skill.submissions.evaluation import discard_partials, evaluate_submission
+
     results = Path(args.results)
     if args.submission:
         try:
@@ -93,8 +110,8 @@ def main(argv=None) -> int:
         for line in outdated(results, todo):
             print(f"redo (its row is of other code or settings): {line}", flush=True)
         if args.video and len(todo) < len(runs):
-            print(f"--video films the runs evaluated now; film a finished one with `python -m ota_skill.evaluate "
-                  f"--run {Path(args.runs) / '<profile>/<task>/<method>/seed<k>'} --video <folder>`", flush=True)
+            print(f"--video films the runs evaluated now; film a finished one with `ota-evaluate "
+                  f"--run {Path(args.runs) / RUN_LAYOUT} --video <folder>`", flush=True)
         t0 = time.time()
         for rows, views, recorded in tqdm(run_all(todo, args), total=len(todo), desc="runs", unit="run"):
             write_rows(results, rows, views, recorded)

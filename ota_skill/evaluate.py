@@ -14,28 +14,39 @@ import json
 import sys
 from pathlib import Path
 
-from ota_skill import tasks
-from ota_skill.agents.stack import load_policy
-from ota_skill.evaluation import episodes as episode_files
-from ota_skill.evaluation.evaluator import evaluate
-from ota_skill.evaluation.metrics import LOOKING, METRICS, summarise
-from ota_skill.submissions import SubmissionError, build_policy, read_manifest
+from ota_skill.names import RUN_LAYOUT, RUNS_ROOT, TASKS
+from ota_skill.utils.cli import prog
 
 
-def main(argv: list[str] | None = None) -> int:
-    """`python -m ota_skill.evaluate`: the protocol on one trained run or submission; prints its metrics."""
-    p = argparse.ArgumentParser(prog="python -m ota_skill.evaluate", description=main.__doc__)
+def parser() -> argparse.ArgumentParser:
+    """The command line (light: the simulator and torch load after parsing)."""
+    p = argparse.ArgumentParser(prog=prog("ota_skill.evaluate"), description=main.__doc__)
     source = p.add_mutually_exclusive_group(required=True)
-    source.add_argument("--run", type=Path, help="a trained run directory (runs/<profile>/<task>/<method>/seed<k>)")
+    source.add_argument("--run", type=Path, help=f"a trained run directory ({RUNS_ROOT}/{RUN_LAYOUT})")
     source.add_argument("--submission", type=Path, help="a submission folder (leaderboard/submissions/<name>)")
-    p.add_argument("--task", help="task name (a run directory knows its own)")
+    p.add_argument("--task", help=f"task name, one of {', '.join(TASKS)} (a run directory knows its own)")
     p.add_argument("--seed-index", type=int, default=0, help="evaluation seed index (default 0; eval_seeds)")
     p.add_argument("--episodes", type=int, default=10, help="episodes (default 10)")
     p.add_argument("--video", type=Path, metavar="DIR", help="write one mp4 per episode into DIR")
     p.add_argument("--records", type=Path, metavar="JSONL", help="write the per-episode records to JSONL")
+    return p
+
+
+def main(argv: list[str] | None = None) -> int:
+    """`python -m ota_skill.evaluate`: the protocol on one trained run or submission; prints its metrics."""
+    p = parser()
     args = p.parse_args(argv)
     if args.episodes < 1 or args.seed_index < 0:
         p.error("--episodes must be >= 1 and --seed-index >= 0")
+    from tqdm import tqdm
+
+    from ota_skill import tasks
+    from ota_skill.agents.stack import load_policy
+    from ota_skill.evaluation import episodes as episode_files
+    from ota_skill.evaluation.evaluator import evaluate
+    from ota_skill.evaluation.metrics import LOOKING, METRICS, summarise
+    from ota_skill.submissions import SubmissionError, build_policy, read_manifest
+
     env = None
     if args.run is not None:
         if not (args.run / "config.json").is_file():
@@ -57,9 +68,12 @@ def main(argv: list[str] | None = None) -> int:
         env = tasks.make(task, camera_set=sub.camera_set, render_backend="cpu")
         if sub.privileged:
             policy.bind(env)
+    bar = tqdm(total=args.episodes, desc=f"{name} on {task}", unit="episode", dynamic_ncols=True)
     try:
-        records = evaluate(policy, task, args.seed_index, args.episodes, env=env, video_dir=args.video)
+        records = evaluate(policy, task, args.seed_index, args.episodes, env=env, video_dir=args.video,
+                           on_episode=lambda record: bar.update())
     finally:
+        bar.close()
         if env is not None:
             env.close()
     summary = summarise(records)

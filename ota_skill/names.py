@@ -1,5 +1,7 @@
-"""The benchmark's task and method names and the tasks' gymnasium ids, in one place; every other module imports them."""
+"""The benchmark's task and method names, the tasks' gymnasium ids and the run directories' layout, in one place;
+every other module imports them."""
 from itertools import combinations
+from pathlib import Path
 
 TASKS: tuple[str, ...] = (
     "basketball_in_hoop",
@@ -71,3 +73,15 @@ def env_id_of(task: str) -> str:
 ENV_IDS: dict[str, str] = {task: env_id_of(task) for task in TASKS}
 """Task name -> gymnasium id (`ota_skill.registration` registers them on ``import ota_skill``, `ota_skill.tasks`
 with ManiSkill)."""
+
+
+RUNS_ROOT = Path("runs")
+"""Where training runs go unless told otherwise (``--runs`` of the bench, ``--run-dir`` of train)."""
+RUN_LAYOUT = "<profile>/<task>/<method>/seed<k>"
+"""A training run's directory under its root, in words (`run_dir`); help texts and the docs cite it."""
+
+
+def run_dir(root: str | Path, profile: str, task: str, method: str, seed: int) -> Path:
+    """The directory of one training run under `root`: ``<root>/<profile>/<task>/<method>/seed<k>`` (`RUN_LAYOUT`),
+    the same for ``train``, the bench grid, ``evaluate --run`` and ``submissions export``."""
+    return Path(root) / profile / task / method / f"seed{seed}"

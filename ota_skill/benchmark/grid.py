@@ -33,6 +33,7 @@ from ota_skill.evaluation import episodes
 from ota_skill.evaluation.evaluator import evaluate
 from ota_skill.evaluation.metrics import EpisodeRecord, summarise
 from ota_skill.names import KNOWN_METHODS, METHODS, TASKS
+from ota_skill.names import run_dir as run_directory
 from ota_skill.training.config import resolve, run_config
 from ota_skill.training.profiles import get_profile
 from ota_skill.training.trainer import train
@@ -75,8 +76,8 @@ class Run:
         return row_version(self.config["code_version"])
 
     def run_dir(self, root: Path) -> Path:
-        """Where the training run lives."""
-        return root / self.profile / self.task / self.method / f"seed{self.seed}"
+        """Where the training run lives (`names.run_dir`)."""
+        return run_directory(root, self.profile, self.task, self.method, self.seed)
 
 
 def device_name() -> str:

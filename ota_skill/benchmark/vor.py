@@ -30,14 +30,19 @@ FIXED = ("front", "overhead", "wrist")
 """The RLBench default cameras compared with the demo viewpoint."""
 
 
-def keyframe_entropies(task: str, demos: int, root=DEFAULT_ROOT) -> pd.DataFrame:
-    """ROI entropy per (demo seed, keyframe, camera) for the first `demos` successful demo seeds."""
+def keyframe_entropies(task: str, demos: int, root=DEFAULT_ROOT, bar=None) -> pd.DataFrame:
+    """ROI entropy per (demo seed, keyframe, camera) for the first `demos` successful demo seeds; a progress bar
+    (tqdm) `bar`, when given, names the task and counts the demos."""
+    if bar is not None:
+        bar.set_description(f"{task}: demos")
     collect(task, demos, root=root, quiet=True)
     store = DemoStore(task, task_version(tasks.env_class(task)), root)
     seeds = store.successes()[:demos]
     env = tasks.make(task, camera_set="front+overhead+wrist+active", render_backend="cpu")
     base = env.unwrapped
     rows = []
+    if bar is not None:
+        bar.set_description(f"{task}: entropies")
     for seed in seeds:
         ep = store.read(seed)
         env.reset(seed=seed)
@@ -49,6 +54,8 @@ def keyframe_entropies(task: str, demos: int, root=DEFAULT_ROOT) -> pd.DataFrame
             for cam, name in [*((c, c) for c in FIXED), ("active", "demo")]:
                 rows.append(dict(task=task, seed=seed, keyframe=frame.waypoint, camera=name,
                                  entropy=roi_entropy_of(base, obs, target, cam)))
+        if bar is not None:
+            bar.update()
     env.close()
     return pd.DataFrame(rows)
 

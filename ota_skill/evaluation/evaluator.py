@@ -25,6 +25,7 @@ episode goes for and its task object, and that object's visibility in the view a
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from pathlib import Path
 from typing import TYPE_CHECKING, Protocol
 
@@ -145,7 +146,8 @@ class EpisodeInProgress:
                              env_seed=self.seed, initial_viewpoint=self.initial_viewpoint, **self.steps)
 
 
-def run_episodes(env, policy: Policy, seeds: list[int], videos: list | None = None) -> list[EpisodeRecord]:
+def run_episodes(env, policy: Policy, seeds: list[int], videos: list | None = None,
+                 on_episode: Callable[[EpisodeRecord], None] | None = None) -> list[EpisodeRecord]:
     """Evaluation episodes of `seeds` on an env of N parallel envs, N at a time; returns their records in order.
 
     Every env steps together (one observe step, then one act step); an env whose episode ends takes the next
@@ -153,6 +155,7 @@ def run_episodes(env, policy: Policy, seeds: list[int], videos: list | None = No
     last episode ends. At N = 1 this is the episode-by-episode loop. `videos` (one `EpisodeVideo` or None per
     seed) needs N = 1. A policy sees a batch of N observations and answers for all N; `reset` is called after
     every reset, also a partial one, so a policy that keeps per-episode state must keep it per env.
+    `on_episode(record)` is called as each episode ends (a progress bar), in the order they end.
     """
     base: ActiveCameraEnv = env.unwrapped
     n = base.num_envs
@@ -180,6 +183,8 @@ def run_episodes(env, policy: Policy, seeds: list[int], videos: list | None = No
         ended = [i for i, r in enumerate(running) if r is not None and r.end is not None]
         for i in ended:
             records[running[i].episode] = running[i].record()
+            if on_episode is not None:
+                on_episode(records[running[i].episode])
             running[i] = None
         if ended and queue:
             obs = start(ended)
@@ -253,12 +258,13 @@ def run_episode(env, policy: Policy, seed: int, video: EpisodeVideo | None = Non
 
 
 def evaluate(policy: Policy, task: str, seed_index: int, episodes: int, env=None,
-             video_dir: str | Path | None = None, num_envs: int = 1) -> list[EpisodeRecord]:
+             video_dir: str | Path | None = None, num_envs: int = 1,
+             on_episode: Callable[[EpisodeRecord], None] | None = None) -> list[EpisodeRecord]:
     """Evaluate a policy on a task's fixed evaluation seeds, `num_envs` at a time (`run_episodes`; more than one
     needs the GPU simulation); builds the env from policy.camera_set if not given.
 
     With `video_dir` (num_envs = 1), episode e is also written to ``<video_dir>/episode<e>_seed<env seed>.mp4``
-    (`video.EpisodeVideo`).
+    (`video.EpisodeVideo`). `on_episode` as in `run_episodes`.
     """
     if num_envs < 1:
         raise ValueError(f"num_envs must be >= 1, got {num_envs}")
@@ -275,7 +281,7 @@ def evaluate(policy: Policy, task: str, seed_index: int, episodes: int, env=None
             from ota_skill.evaluation.videos import EpisodeVideo
             videos = [EpisodeVideo(Path(video_dir) / f"episode{e:03d}_seed{seed}.mp4", task)
                       for e, seed in enumerate(seeds)]
-        return run_episodes(env, policy, seeds, videos)
+        return run_episodes(env, policy, seeds, videos, on_episode)
     finally:
         if own:
             env.close()

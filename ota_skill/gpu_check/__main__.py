@@ -14,10 +14,11 @@ from pathlib import Path
 
 from ota_skill.gpu_check.check import BUDGET_S, CPU_UPDATES, GPU_UPDATES, PACKAGE_PARENT, RESULT_MARK, Check, run_check
 from ota_skill.gpu_check.measurements import PARTS
+from ota_skill.utils.cli import prog
 
 
 def main(argv=None) -> int:
-    p = argparse.ArgumentParser(prog="python -m ota_skill.gpu_check",
+    p = argparse.ArgumentParser(prog=prog("ota_skill.gpu_check"),
                                 description="every GPU path checked in one run, written as one JSON report")
     p.add_argument("--cpu", action="store_true", help="the same steps on this machine at num_envs 1, smoke profile")
     p.add_argument("--out", default=os.path.join(os.environ.get("OUT", "."), "gpu_check.json"),

@@ -30,26 +30,42 @@ Modules, by concern (this package re-exports their public names):
   their intervals (the task cells), the markdown.
 - `figures`: the PNGs and the data each plots. `generate`: `render` and `check`. `cli`: the command line.
 """
-from ota_skill.leaderboard.cli import main
-from ota_skill.leaderboard.csv_rows import result_row, viewpoint_rows
-from ota_skill.leaderboard.display import SHORT_MARK, SUBMISSION_MARK
-from ota_skill.leaderboard.figures import FIGURE_PREFIXES, FIGURE_TOLERANCE
-from ota_skill.leaderboard.generate import check, render
-from ota_skill.leaderboard.paper import PAPER, TABLES, read_paper_results
-from ota_skill.leaderboard.schema import (
-                                          PROFILES,
-                                          RESULTS_KEY,
-                                          RESULTS_LAYOUTS,
-                                          RESULTS_SCHEMA,
-                                          RESULTS_SCHEMA_VERSION,
-                                          VIEWPOINTS_SCHEMA,
-                                          VIEWPOINTS_UNIQUE,
-                                          Column,
-                                          LeaderboardError,
-                                          schema_markdown,
-)
-from ota_skill.leaderboard.store import read_records, read_results, read_viewpoints, upsert_rows, upsert_viewpoints
+from typing import TYPE_CHECKING
 
+from ota_skill.utils.lazy import lazy_names
+
+if TYPE_CHECKING:
+    from ota_skill.leaderboard.cli import main
+    from ota_skill.leaderboard.csv_rows import result_row, viewpoint_rows
+    from ota_skill.leaderboard.display import SHORT_MARK, SUBMISSION_MARK
+    from ota_skill.leaderboard.figures import FIGURE_PREFIXES, FIGURE_TOLERANCE
+    from ota_skill.leaderboard.generate import check, render
+    from ota_skill.leaderboard.paper import PAPER, TABLES, read_paper_results
+    from ota_skill.leaderboard.schema import (
+        PROFILES,
+        RESULTS_KEY,
+        RESULTS_LAYOUTS,
+        RESULTS_SCHEMA,
+        RESULTS_SCHEMA_VERSION,
+        VIEWPOINTS_SCHEMA,
+        VIEWPOINTS_UNIQUE,
+        Column,
+        LeaderboardError,
+        schema_markdown,
+    )
+    from ota_skill.leaderboard.store import read_records, read_results, read_viewpoints, upsert_rows, upsert_viewpoints
+
+_DEFINED_IN = {
+    "cli": ("main",), "csv_rows": ("result_row", "viewpoint_rows"), "display": ("SHORT_MARK", "SUBMISSION_MARK"),
+    "figures": ("FIGURE_PREFIXES", "FIGURE_TOLERANCE"), "generate": ("check", "render"),
+    "paper": ("PAPER", "TABLES", "read_paper_results"),
+    "schema": ("PROFILES", "RESULTS_KEY", "RESULTS_LAYOUTS", "RESULTS_SCHEMA", "RESULTS_SCHEMA_VERSION",
+               "VIEWPOINTS_SCHEMA", "VIEWPOINTS_UNIQUE", "Column", "LeaderboardError", "schema_markdown"),
+    "store": ("read_records", "read_results", "read_viewpoints", "upsert_rows", "upsert_viewpoints"),
+}
+"""Module -> the public names this package re-exports from it (loaded on first use, `ota_skill.utils.lazy`, so
+``python -m ota_skill.leaderboard --help`` loads no pandas)."""
+__getattr__ = lazy_names(__name__, {n: f".{m}" for m, names in _DEFINED_IN.items() for n in names})
 __all__ = ["FIGURE_PREFIXES", "FIGURE_TOLERANCE", "PAPER", "PROFILES", "RESULTS_KEY", "RESULTS_LAYOUTS",
            "RESULTS_SCHEMA", "RESULTS_SCHEMA_VERSION", "SHORT_MARK", "SUBMISSION_MARK", "TABLES", "VIEWPOINTS_SCHEMA",
            "VIEWPOINTS_UNIQUE", "Column", "LeaderboardError", "check", "main", "read_paper_results", "read_records",

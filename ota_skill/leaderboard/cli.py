@@ -3,24 +3,27 @@ import argparse
 import sys
 from pathlib import Path
 
-from ota_skill.leaderboard.generate import check, render
-from ota_skill.leaderboard.readme import check_readme, write_readme
-from ota_skill.leaderboard.schema import RESULTS_SCHEMA, VIEWPOINTS_SCHEMA, LeaderboardError, schema_markdown
-from ota_skill.utils.cli import ERROR_EXIT, run_command
+from ota_skill.utils.cli import ERROR_EXIT, prog, run_command
+
+GENERATED_DOCS: tuple[str, ...] = ("README.md", "docs/results.md")
+"""The files holding generated tables (`ota_skill.leaderboard.readme`), relative to the repository root:
+``--readme`` with no file rebuilds (or checks) these."""
 
 
 def parser() -> argparse.ArgumentParser:
-    """The command line: regenerate, `--check` or `--schema`."""
-    p = argparse.ArgumentParser(prog="python -m ota_skill.leaderboard", description=main.__doc__)
-    p.add_argument("--results", type=Path, default=Path("leaderboard/results.csv"), help="results CSV")
+    """The command line: regenerate, `--check` or `--schema` (light: pandas loads after parsing)."""
+    p = argparse.ArgumentParser(prog=prog("ota_skill.leaderboard"), description=main.__doc__)
+    p.add_argument("--results", type=Path, default=Path("leaderboard/results.csv"),
+                   help="results CSV (default %(default)s)")
     p.add_argument("--viewpoints", type=Path, default=None, help="viewpoints CSV (default: beside --results)")
     p.add_argument("--out", type=Path, default=None, help="output folder (default: the folder of --results)")
     p.add_argument("--schema", action="store_true", help="print the CSV schemas as markdown and exit")
     p.add_argument("--check", action="store_true",
-                   help="write nothing; exit 1 where the committed LEADERBOARD.md or figures differ from the data's")
-    p.add_argument("--readme", type=Path, nargs="?", const=Path("README.md"), default=None, metavar="README",
-                   help="rebuild the README's generated tables from their committed files instead (default README.md; "
-                        "with --check: compare)")
+                   help="write nothing; exit 1 where the committed LEADERBOARD.md or figures differ from the data's "
+                        "(with --readme: the generated tables)")
+    p.add_argument("--readme", type=Path, nargs="*", default=None, metavar="FILE",
+                   help="rebuild the generated tables of the README and docs from their committed files instead, "
+                        f"run from the repository root (default: {', '.join(GENERATED_DOCS)}; with --check: compare)")
     return p
 
 
@@ -36,25 +39,28 @@ def _verdict(problems: list[str], ok: str, fix: str) -> int:
 
 
 def _readme(args: argparse.Namespace) -> int:
-    """Rebuild the README's generated tables, or with --check report the ones that differ."""
-    root = args.readme.resolve().parent
+    """Rebuild the generated tables of the README and docs, or with --check report the ones that differ."""
+    from ota_skill.leaderboard.readme import check_readme, write_readme
+    root, files = Path.cwd(), args.readme or [Path(f) for f in GENERATED_DOCS]
     if not args.check:
-        print(f"rebuilt {', '.join(write_readme(args.readme, root))} in {args.readme}")
+        for path in files:
+            print(f"rebuilt {', '.join(write_readme(path, root))} in {path}")
         return 0
-    stale = check_readme(args.readme, root)
-    return _verdict([f"{args.readme}: table {name!r} differs from its file" for name in stale],
-                    f"{args.readme}: its generated tables are what their files give",
+    stale = [f"{path}: table {name!r} differs from its file" for path in files for name in check_readme(path, root)]
+    return _verdict(stale, f"{', '.join(map(str, files))}: their generated tables are what their files give",
                     "rebuild them with `python -m ota_skill.leaderboard --readme`")
 
 
 def _check(args: argparse.Namespace, out: Path) -> int:
     """Report where the committed files differ from the data's."""
+    from ota_skill.leaderboard.generate import check
     return _verdict(check(args.results, out, args.viewpoints), f"{out / 'LEADERBOARD.md'} and its figures are what "
                     "the data gives", "regenerate with `python -m ota_skill.leaderboard`")
 
 
 def _render(args: argparse.Namespace, out: Path) -> int:
     """Regenerate the files."""
+    from ota_skill.leaderboard.generate import render
     print(f"wrote {render(args.results, out, args.viewpoints)}")
     return 0
 
@@ -62,6 +68,7 @@ def _render(args: argparse.Namespace, out: Path) -> int:
 def main(argv: list[str] | None = None) -> int:
     """`python -m ota_skill.leaderboard`: regenerate LEADERBOARD.md and figures from the CSVs (--check: compare)."""
     args = parser().parse_args(argv)
+    from ota_skill.leaderboard.schema import RESULTS_SCHEMA, VIEWPOINTS_SCHEMA, LeaderboardError, schema_markdown
     if args.readme is not None:
         return run_command("leaderboard", (LeaderboardError, ValueError, OSError), lambda: _readme(args))
     if args.schema:

@@ -1,9 +1,11 @@
-"""The README's results tables, generated from committed files (``python -m ota_skill.leaderboard --readme``).
+"""The generated tables of the README and the docs, built from committed files
+(``python -m ota_skill.leaderboard --readme``).
 
-Each table sits between ``<!-- table: <name> (...) -->`` and ``<!-- end table -->`` in the README; `README_TABLES`
-names its source file and its builder. ``--readme`` rewrites the tables in place, ``--readme --check`` fails
-where a committed table differs from what its file gives. Numbers are rounded half up from their decimal
-form (0.075 -> 0.08), as a reader would.
+Each table sits between ``<!-- table: <name> (...) -->`` and ``<!-- end table -->`` in one of
+`cli.GENERATED_DOCS` (the README's leaderboard snapshot, the measurement log in ``docs/results.md``);
+`README_TABLES` names its source file and its builder. ``--readme`` rewrites the tables in place, ``--readme
+--check`` fails where a committed table differs from what its file gives. Numbers are rounded half up from their
+decimal form (0.075 -> 0.08), as a reader would; the snapshot prints its averages as LEADERBOARD.md does.
 """
 import json
 import re
@@ -13,9 +15,10 @@ from pathlib import Path
 
 import pandas as pd
 
-from ota_skill.leaderboard.display import markdown_table
+from ota_skill.leaderboard.display import markdown_table, method_label
 from ota_skill.leaderboard.paper import read_paper_results
-from ota_skill.names import METHODS, paper_name
+from ota_skill.names import METHODS, TASKS, paper_name
+from ota_skill.training.profiles import PROFILES
 from ota_skill.utils.files import atomic_write_text
 
 CAMERAS = ("front", "overhead", "wrist")
@@ -24,6 +27,8 @@ WORST_MARGIN = 0.05
 """A camera is among the paper's worst for a task when its C2F SR (Table I) is within this of the lowest."""
 LOW_OCCLUSION_SR = 0.8
 """When even the worst camera's C2F SR reaches this, no camera is the worst (low occlusion)."""
+SNAPSHOT_ROWS = 5
+"""Rows of the README's leaderboard snapshot."""
 
 
 def _round(x: float, digits: int) -> str:
@@ -165,6 +170,33 @@ def seed_grid_table(csv: Path) -> str:
     return markdown_table(out)
 
 
+def snapshot_table(csv: Path) -> str:
+    """The leaderboard's top `SNAPSHOT_ROWS` rows for the README: of the largest profile with a row that covers every
+    task at its protocol (`Profile.episodes` per seed, `Profile.seeds` seeds), those rows (methods and submissions)
+    by their mean SR over the tasks (each task's seeds averaged first; printed and ranked as LEADERBOARD.md prints its
+    averages), with the profile they are at."""
+    df = pd.read_csv(csv)
+    for profile in reversed(list(PROFILES)):
+        protocol, rows = PROFILES[profile], df[df.profile == profile]
+        out = []
+        for (method, sub), g in rows.groupby(["method", "submission"], sort=True):
+            per_task = g.groupby("task").agg(sr=("sr", "mean"), seeds=("seed", "nunique"), episodes=("episodes", "min"))
+            if set(per_task.index) != set(TASKS) or (per_task.seeds < protocol.seeds).any() \
+                    or (per_task.episodes < protocol.episodes).any():
+                continue
+            privileged = g.notes.fillna("").str.contains("privileged").any()
+            out.append({"method": method_label(method, sub) + " (privileged)" * privileged, "sr": per_task.sr.mean(),
+                        "episodes × seeds per task": f"{per_task.episodes.min()}×{per_task.seeds.min()}",
+                        "profile": f"`{profile}`"})
+        if out:
+            top = pd.DataFrame(out).sort_values("sr", ascending=False, kind="stable").head(SNAPSHOT_ROWS)
+            shown = [f"{x:.2f}" for x in top.sr]  # as LEADERBOARD.md prints an average
+            ranks = [1 + sum(float(b) > float(a) for b in shown) for a in shown]
+            top.insert(0, "rank", ranks)
+            return markdown_table(top.assign(sr=shown).rename(columns={"sr": f"SR, mean over the {len(TASKS)} tasks"}))
+    raise ValueError(f"{csv}: no row covers every task at its profile's protocol")
+
+
 def measurements_table(csv: Path) -> str:
     """What was measured on the 2-core machine, each with the command that measures it (`measurements.csv`)."""
     return markdown_table(pd.read_csv(csv, dtype=str, keep_default_na=False))
@@ -178,14 +210,16 @@ README_TABLES: dict[str, tuple[str, Callable[[Path], str]]] = {
     "updates": ("benchmarks/results/curves", updates_table),
     "seeds": ("benchmarks/results/seeds", seeds_table),
     "seed_grid": ("benchmarks/results/four_seeds.csv", seed_grid_table),
+    "snapshot": ("leaderboard/results.csv", snapshot_table),
 }
 """Table name -> (its source file relative to the repository root, its builder)."""
 BLOCK = re.compile(r"(<!-- table: (\w+)[^\n]*-->\n)(.*?)(<!-- end table -->)", re.S)
-"""A generated table in the README: its opening marker (with the name), the table, the closing marker."""
+"""A generated table in a file of `cli.GENERATED_DOCS`: its opening marker (with the name), the table, the closing
+marker."""
 
 
 def readme_tables(readme: Path, root: Path) -> str:
-    """The README's text with every generated table rebuilt from its source under `root`."""
+    """The file's text with every generated table rebuilt from its source under `root` (the repository root)."""
     text = readme.read_text()
     names = [m.group(2) for m in BLOCK.finditer(text)]
     if unknown := sorted(set(names) - set(README_TABLES)):
@@ -199,7 +233,7 @@ def readme_tables(readme: Path, root: Path) -> str:
 
 
 def write_readme(readme: Path, root: Path) -> list[str]:
-    """Rebuild the README's generated tables in place; their names."""
+    """Rebuild the file's generated tables in place; their names."""
     text = readme_tables(readme, root)
     atomic_write_text(readme, text)
     return [m.group(2) for m in BLOCK.finditer(text)]

@@ -19,16 +19,35 @@ modules, each with one job:
 `build_policy(sub, task)` is the validated `RemotePolicy` the evaluator uses (`ota_skill.evaluate --submission`).
 """
 
-from ota_skill.submissions.errors import SubmissionError, Where
-from ota_skill.submissions.guard import load_weights, no_unpickling
-from ota_skill.submissions.manifest import MANIFEST, Submission, fingerprint, read_manifest
-from ota_skill.submissions.remote import Limits, RemotePolicy
+from __future__ import annotations
+
+from typing import TYPE_CHECKING
+
+from ota_skill.utils.lazy import lazy_names
+
+if TYPE_CHECKING:
+    from ota_skill.submissions.errors import SubmissionError, Where
+    from ota_skill.submissions.guard import load_weights, no_unpickling
+    from ota_skill.submissions.manifest import MANIFEST, Submission, fingerprint, read_manifest
+    from ota_skill.submissions.remote import Limits, RemotePolicy
+
+__getattr__ = lazy_names(__name__, {"SubmissionError": ".errors", "Where": ".errors", "load_weights": ".guard",
+                                    "no_unpickling": ".guard", "MANIFEST": ".manifest", "Submission": ".manifest",
+                                    "fingerprint": ".manifest", "read_manifest": ".manifest", "Limits": ".remote",
+                                    "RemotePolicy": ".remote"})
+"""The public names load on first use (`ota_skill.utils.lazy`): ``python -m ota_skill.submissions --help`` stays
+light."""
 
 
-def build_policy(sub: Submission, task: str, limits: Limits = Limits(), env=None) -> RemotePolicy:
-    """A submission's policy for one task, running in its own process, validated first (`validate.validate` on
-    `task`, on `env` when given); SubmissionError with the report when it is not valid."""
+def build_policy(sub: Submission, task: str, limits: Limits | None = None, env=None) -> RemotePolicy:
+    """A submission's policy for one task, running in its own process under `limits` (default `Limits()`), validated
+    first (`validate.validate` on `task`, on `env` when given); SubmissionError with the report when it is not
+    valid."""
+    from ota_skill.submissions.errors import SubmissionError
+    from ota_skill.submissions.guard import load_weights
+    from ota_skill.submissions.remote import Limits, RemotePolicy
     from ota_skill.submissions.validate import validate
+    limits = limits or Limits()
     load_weights(sub.weights)
     policy = RemotePolicy(sub, task, limits)
     report = validate(sub.folder, [task], limits, {task: env} if env is not None else None, policy)

@@ -6,32 +6,34 @@ import argparse
 import sys
 from pathlib import Path
 
-from ota_skill.submissions.remote import Limits
-from ota_skill.utils.cli import ERROR_EXIT, run_command
+from ota_skill.names import RUN_LAYOUT, RUNS_ROOT
+from ota_skill.utils.cli import ERROR_EXIT, prog, run_command
 
 
-def _limits(args) -> Limits:
-    """The Limits the arguments ask for."""
-    return Limits(step_seconds=args.step_seconds, episode_seconds=args.episode_seconds, memory_gb=args.memory_gb)
+def _limits(args):
+    """The Limits the arguments ask for (each left out: `Limits`' default)."""
+    from ota_skill.submissions.remote import Limits
+    asked = {"step_seconds": args.step_seconds, "episode_seconds": args.episode_seconds, "memory_gb": args.memory_gb}
+    return Limits(**{k: v for k, v in asked.items() if v is not None})
 
 
 def parser() -> argparse.ArgumentParser:
-    """The command line: `validate` and `export`."""
-    p = argparse.ArgumentParser(prog="python3 -m ota_skill.submissions",
+    """The command line: `validate` and `export` (light: torch and the simulator load after parsing)."""
+    p = argparse.ArgumentParser(prog=prog("ota_skill.submissions"),
                                 description="Check a community submission, or package a trained run as one "
-                                            "(leaderboard/README.md, 'Submitting a policy').")
+                                            "(docs/leaderboard.md, 'Submitting a policy').")
     sub = p.add_subparsers(dest="command", required=True, metavar="{validate,export}")
     v = sub.add_parser("validate", help="check a submission folder: manifest, weights, and one reset / observe / "
                                         "act on each declared task; exits 1 on any problem",
                        description="Check a submission folder without evaluating it; exits 1 on any problem.")
     v.add_argument("folder", type=Path, help="the submission folder (with submission.json)")
     v.add_argument("--tasks", help="comma-separated tasks to check (default: every task it declares)")
-    defaults = Limits()
-    v.add_argument("--step-seconds", type=float, default=defaults.step_seconds, help="per-call time limit (s)")
-    v.add_argument("--episode-seconds", type=float, default=defaults.episode_seconds, help="per-episode limit (s)")
-    v.add_argument("--memory-gb", type=float, default=defaults.memory_gb, help="policy process memory cap (GiB)")
+    v.add_argument("--step-seconds", type=float, help="per-call time limit in s (default: Limits.step_seconds, 60)")
+    v.add_argument("--episode-seconds", type=float,
+                   help="per-episode time limit in s (default: Limits.episode_seconds, 600)")
+    v.add_argument("--memory-gb", type=float, help="policy process memory cap in GiB (default: Limits.memory_gb, 8)")
     e = sub.add_parser("export", help="package a trained run directory as a non-privileged submission folder",
-                       description="Package a trained run (runs/<profile>/<task>/<method>/seed<k>) as a submission.")
+                       description=f"Package a trained run ({RUNS_ROOT}/{RUN_LAYOUT}) as a submission.")
     e.add_argument("run_dir", type=Path, help="a run directory that ota_skill.train wrote")
     e.add_argument("folder", type=Path, help="the submission folder to create (must not exist)")
     e.add_argument("--name", help="the submission's name (default: the folder's name)")

@@ -46,6 +46,8 @@ from ota_skill.agents.online import OnlineRunner
 from ota_skill.agents.replay import PrioritizedReplayBuffer
 from ota_skill.agents.stack import Stack, default_device
 from ota_skill.demos.storage import DEFAULT_ROOT
+from ota_skill.names import RUNS_ROOT
+from ota_skill.names import run_dir as run_directory
 from ota_skill.training.config import resolve, run_config
 from ota_skill.training.demo_replay import demo_episodes, demo_views, fill_demos
 from ota_skill.training.envs import make_env
@@ -222,7 +224,8 @@ def train(task: str, method: str, seed: int = 0, profile: str | Profile = "quick
     tasks.env_id(task)
     cfg, prof = resolve(method, profile), get_profile(profile)
     name = f"{task}__{cfg.name}__{seed}__{prof.name}"
-    run_dir, resolved = Path(run_dir or Path("runs") / name), run_config(task, method, seed, profile)
+    run_dir = Path(run_dir or run_directory(RUNS_ROOT, prof.name, task, cfg.name, seed))
+    resolved = run_config(task, method, seed, profile)
     restore = open_run(run_dir, resolved, resume)
     if restore and read_checkpoint(run_dir)[1].get("finished"):
         return run_dir
