@@ -3,6 +3,7 @@ its redoing of runs whose code changed."""
 
 import json
 import shutil
+from pathlib import Path
 
 import pytest
 
@@ -152,7 +153,8 @@ def test_the_cli_hands_ray_runs_of_an_importable_module():
     import runpy
 
     cli = runpy.run_module("ota_skill.bench", run_name="ota_skill_bench_cli")  # the command's code, main not called
-    assert cli["run_all"] is grid.run_all
+    assert "execute" not in cli and "Run" not in cli  # the command line defines nothing Ray runs
+    assert "from ota_skill.benchmark.grid import" in Path(cli["__file__"]).read_text()
     assert grid.execute.__module__ == grid.Run.__module__ == "ota_skill.benchmark.grid"
     run = Run("ours", "press_switch", 0, "smoke", 1)
     assert pickle.loads(pickle.dumps((grid.execute, run))) == (grid.execute, run)

@@ -190,6 +190,8 @@ def test_few_loose_modules_and_none_too_long():
 
 
 def test_evaluating_a_run_loads_no_training_code():
-    proc = _python("import sys, ota_skill.evaluate\n"
+    # main imports what it evaluates with after parsing; a run directory without config.json stops it right after
+    proc = _python("import sys\nfrom ota_skill.evaluate import main\ntry:\n    main(['--run', '/nonexistent'])\n"
+                   "except SystemExit:\n    pass\nassert 'ota_skill.agents.stack' in sys.modules\n"
                    "print(sorted(m for m in sys.modules if m.startswith('ota_skill.training.')))", REPO)
     assert proc.returncode == 0 and proc.stdout.strip() == "[]", (proc.stdout, proc.stderr)

@@ -24,6 +24,9 @@ def test_an_exported_run_evaluates_as_the_run_itself(c2f_run, tmp_path, make_env
     sub = read_manifest(folder)
     assert (sub.name, sub.tasks, sub.camera_set, sub.privileged) == ("c2f_smoke_export", (TASK,), "front", False)
     assert json.loads((folder / "run.json").read_text())["method"] == "c2f_front"
+    metadata = dict(sub.metadata)  # what the run records; paper, code, compute and licence are the submitter's
+    assert set(metadata) == {"demos", "training_budget"} and metadata["training_budget"].startswith("6 updates")
+    assert metadata["demos"] == json.loads((c2f_run / "config.json").read_text())["config"]["demos"]
     env = make_env(TASK, camera_set="front", render_backend="cpu")
     own = evaluate(load_policy(c2f_run, "cpu"), TASK, 0, 2, env=env)
     policy = build_policy(sub, TASK, env=env)

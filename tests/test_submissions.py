@@ -38,6 +38,10 @@ def sub(tmp_path):
     (dict(weights="nope.safetensors"), "not found"),
     (dict(camera_set="left_shoulder"), "unknown camera set"),
     (dict(colour="red"), "unknown field"),
+    (dict(demos="30"), "field 'demos' must be a count >= 0: demonstrations per task"),
+    (dict(demos=-1), "field 'demos' must be a count >= 0"),
+    (dict(demos=True), "field 'demos' must be a count >= 0"),
+    (dict(license=["MIT"]), "field 'license' must be a str: the licence"),
 ])
 def test_malformed_manifests_fail_with_clear_messages(sub, changes, message):
     edit_manifest(sub, **changes)
@@ -135,3 +139,26 @@ def test_validate_reports_a_manifest_problem_without_running_code(tmp_path, caps
     (sub / "weights.safetensors").write_bytes(pickle.dumps({"scale": 1}))
     assert submissions_main(["validate", str(sub)]) == 1
     assert "FAIL weights:" in capsys.readouterr().out
+
+
+def test_the_manifest_metadata_is_read_in_order_and_the_leaderboard_shows_it(sub, tmp_path):
+    import pandas as pd
+
+    from ota_skill.leaderboard.submission_info import submissions_section
+    from ota_skill.submissions.manifest import METADATA
+
+    edit_manifest(sub, license="Apache-2.0", paper="https://example.org/paper | v2", demos=30, compute=None)
+    read = read_manifest(sub)
+    assert read.metadata == (("paper", "https://example.org/paper | v2"), ("demos", 30),
+                             ("training_budget", "none: scripted, no learning"), ("license", "Apache-2.0"))
+    assert [k for k, _ in read.metadata] == [k for k in METADATA if k in dict(read.metadata)]
+    board = tmp_path / "lb"
+    shutil.copytree(sub, board / "submissions" / "scripted_waypoints")
+    rows = pd.DataFrame({"method": ["scripted_waypoints", "scripted_waypoints.hidden", "ours", "elsewhere"],
+                         "submission": [True, True, False, True]})
+    lines = submissions_section(rows, board / "results.csv").splitlines()
+    assert lines[0] == "## Submissions" and lines[-4].startswith("| Submission | Authors | Paper | Code | Demos |")
+    assert lines[-2] == "| elsewhere † | – | – | – | – | – | – | – |"  # no folder beside the results
+    assert lines[-1] == ("| scripted_waypoints † | ota-skill maintainers | https://example.org/paper \\| v2 | – | 30 "
+                         "| none: scripted, no learning | – | Apache-2.0 |")
+    assert submissions_section(rows[~rows.submission], board / "results.csv") is None

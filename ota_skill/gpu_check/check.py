@@ -159,7 +159,7 @@ class Check:
     def write(self) -> None:
         """The report as it stands, written atomically."""
         report = {"mode": "gpu" if self.gpu else "cpu", "task": TASK, "method": METHOD,
-                  "started": datetime.datetime.fromtimestamp(self.started, datetime.timezone.utc).isoformat(
+                  "started": datetime.datetime.fromtimestamp(self.started, datetime.UTC).isoformat(
                       timespec="seconds"), "wall_s": round(time.time() - self.started, 1), "budget_s": self.budget_s,
                   "install": self.install, "throughput": throughput_table(self.parts), "parts": self.parts,
                   "skipped": self.skipped}

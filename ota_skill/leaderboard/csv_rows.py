@@ -50,7 +50,7 @@ def result_row(summary: dict[str, float], *, method: str, task: str, seed: int, 
     return {"method": method, "task": task, "seed": seed, "profile": profile, "submission": submission,
             "episodes": episodes, **{m: summary[m] for m in METRICS + LOOKING}, "updates": updates, "demos": demos,
             "device": device, "package_version": __version__, "git_commit": _git_commit(),
-            "date": datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds"),
+            "date": datetime.datetime.now(datetime.UTC).isoformat(timespec="seconds"),
             "run_id": run_id, "code_version": code_version, "notes": notes}
 
 

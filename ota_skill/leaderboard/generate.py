@@ -12,6 +12,7 @@ from ota_skill.leaderboard.figures import (
 )
 from ota_skill.leaderboard.schema import PROFILES
 from ota_skill.leaderboard.store import read_records, read_results, read_viewpoints
+from ota_skill.leaderboard.submission_info import submissions_section
 from ota_skill.leaderboard.tables import LEGEND, profile_section
 from ota_skill.names import TASKS
 from ota_skill.utils.files import atomic_write_text
@@ -48,6 +49,8 @@ def render(results_csv: str | Path, out_dir: str | Path, viewpoints_csv: str | P
     for stale in sorted((out_dir / "figures").glob("*")) if (out_dir / "figures").is_dir() else ():
         if stale.name.startswith(FIGURE_PREFIXES) and stale.suffix in (".png", ".csv") and stale.name not in keep:
             stale.unlink()
+    if (submissions := submissions_section(df, results_csv)) is not None:
+        parts.append(submissions)
     md = out_dir / "LEADERBOARD.md"
     atomic_write_text(md, "\n\n".join(parts) + "\n")
     return md

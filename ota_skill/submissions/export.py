@@ -4,7 +4,9 @@ The folder gets the run's greedy weights (the online networks of its last checkp
 ``weights.safetensors``, ``run.json`` (the run's resolved method config, task, seed, profile and
 updates) and a small ``policy.py`` (`POLICY_CODE`) that rebuilds the policy through the package's public
 API (`ota_skill.agents.methods.MethodConfig`, `ota_skill.agents.stack.Stack` and `TrainedPolicy`), as
-`ota_skill.agents.stack.load_policy` does; then the manifest: one task, the run's camera set, not privileged.
+`ota_skill.agents.stack.load_policy` does; then the manifest: one task, the run's camera set, not privileged, and of
+the metadata what the run records (``demos``, ``training_budget``; add ``paper``, ``code``, ``compute`` and
+``license`` by hand).
 The folder is written beside its final place and renamed there, so nothing half-written is left.
 """
 
@@ -85,7 +87,10 @@ def export(run_dir: str | Path, folder: str | Path, name: str | None = None,
                     "privileged": False,
                     "description": f"{config['method']} trained on {config['task']} (profile {config['profile']}, "
                                    f"seed {config['seed']}, {meta['updates']} updates), exported by "
-                                   f"python3 -m ota_skill.submissions export."}
+                                   f"python3 -m ota_skill.submissions export.",
+                    "demos": config["config"]["demos"],
+                    "training_budget": f"{meta['updates']} updates, batch {config['config']['batch_size']} "
+                                       f"(profile {config['profile']}), 1 seed"}
         atomic_write_text(staging / MANIFEST, json.dumps(manifest, indent=2) + "\n")
         read_manifest(staging)
         os.chmod(staging / "weights.safetensors", 0o644)

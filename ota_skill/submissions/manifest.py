@@ -9,7 +9,9 @@
 ``entry_point`` is ``module:Class`` inside the folder. The name may not be one the project's own
 runs use (`names.KNOWN_METHODS`, their display names) nor end in `HIDDEN_SUFFIX`. ``observations``
 declares what a non-privileged policy sees beyond the default (`contract.OBSERVATION_EXTRAS`);
-``privileged: true`` marks a policy that reads the simulator. `fingerprint` hashes the manifest, every
+``privileged: true`` marks a policy that reads the simulator. The optional `METADATA` fields (``paper``,
+``code``, ``demos``, ``training_budget``, ``compute``, ``license``) say what the submission is and what it
+cost; nothing reads them but the leaderboard, which shows them. `fingerprint` hashes the manifest, every
 file of the folder (code, weights, any data its code reads; not ``__pycache__``): what a submission's run id
 stands for.
 """
@@ -33,6 +35,15 @@ REQUIRED = {"name": str, "authors": list, "entry_point": str, "weights": str, "t
 OPTIONAL = {"camera_set": (str, "active"), "privileged": (bool, False), "description": (str, ""),
             "observations": (list, [])}
 """Optional manifest fields: (type, default)."""
+METADATA: dict[str, tuple[type, str]] = {
+    "paper": (str, "the paper (or preprint) that describes the method: a URL or a citation"),
+    "code": (str, "where the training code is: a URL"),
+    "demos": (int, "demonstrations per task used in training (0: none)"),
+    "training_budget": (str, "what training took, e.g. '40,000 updates, batch 128, 3 seeds per task'"),
+    "compute": (str, "what it trained on, e.g. '1 NVIDIA RTX 4090, 6 h per task'"),
+    "license": (str, "the licence of the code and weights, as an SPDX id, e.g. 'MIT'"),
+}
+"""Optional metadata fields: (JSON type, meaning). Shown on the leaderboard, checked for their type only."""
 HIDDEN_SUFFIX = ".hidden"
 """Suffix of the method name of a submission's rows evaluated on a hidden seed set (`seeds`)."""
 
@@ -51,6 +62,8 @@ class Submission:
     privileged: bool
     description: str
     observations: tuple[str, ...]
+    metadata: tuple[tuple[str, str | int], ...] = ()
+    """The `METADATA` fields the manifest gives, as (field, value) in `METADATA`'s order."""
 
     @property
     def module_file(self) -> Path:
@@ -88,9 +101,16 @@ def read_manifest(folder: str | Path) -> Submission:
             raise SubmissionError(f"{path}: missing field {key!r} (required: {sorted(REQUIRED)})")
         if not isinstance(data[key], kind):
             raise SubmissionError(f"{path}: field {key!r} must be a {kind.__name__}")
-    unknown = set(data) - set(REQUIRED) - set(OPTIONAL)
+    unknown = set(data) - set(REQUIRED) - set(OPTIONAL) - set(METADATA)
     if unknown:
-        raise SubmissionError(f"{path}: unknown field(s) {sorted(unknown)} (known: {sorted(REQUIRED | OPTIONAL)})")
+        raise SubmissionError(f"{path}: unknown field(s) {sorted(unknown)} "
+                              f"(known: {sorted(REQUIRED | OPTIONAL | METADATA)})")
+    for key, (kind, meaning) in METADATA.items():
+        value = data.get(key)
+        if value is not None and (not isinstance(value, kind) or isinstance(value, bool)
+                                  or (kind is int and value < 0)):
+            raise SubmissionError(f"{path}: field {key!r} must be a {'count >= 0' if kind is int else kind.__name__}: "
+                                  f"{meaning}")
     if not re.fullmatch(r"[A-Za-z0-9_.-]+", data["name"]):
         raise SubmissionError(f"{path}: name {data['name']!r} may use letters, digits and _.- only")
     if taken(data["name"]):
@@ -117,7 +137,7 @@ def read_manifest(folder: str | Path) -> Submission:
         raise SubmissionError(f"{path}: weights file {data['weights']!r} not found in {folder}")
     sub = Submission(folder, data["name"], tuple(data["authors"]), data["entry_point"], weights,
                      tuple(data["tasks"]), extra["camera_set"], extra["privileged"], extra["description"],
-                     tuple(extra["observations"]))
+                     tuple(extra["observations"]), tuple((k, data[k]) for k in METADATA if data.get(k) is not None))
     if not sub.module_file.is_file():
         raise SubmissionError(f"{path}: entry point module {data['entry_point'].split(':')[0]!r} not found "
                               f"({sub.module_file.relative_to(folder)})")
