@@ -12,7 +12,7 @@ success rate, episode length and the execution-failure / timeout shares.
 Prints one JSON line per checkpoint and writes them to <run-dir>.curve.json; `train_cpu_s` is the process's CPU
 seconds of training up to that checkpoint (setup and the update loop with its online episodes, every thread;
 the checks themselves left out), the axis of a learning-per-CPU-second comparison. This is the
-measurement behind the README's "what quick learns"; on 2 CPU cores Ours on press_switch takes
+measurement behind docs/results.md's "what more updates buy"; on 2 CPU cores Ours on press_switch takes
 0.3-0.45 s per update, both layers and the online episodes included (2000 updates with four
 checks of 30 keyframes and 10 evaluation episodes each: 13.2 min). `--set FIELD=VALUE` overrides
 further method-config fields (JSON values, taken as they are: a learning rate set here is not scaled)

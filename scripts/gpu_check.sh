@@ -58,7 +58,7 @@ needed = {t for m in manifests for t in m["tarballs"]}
 missing = sorted(needed - set(done)) if manifests else ["(no _device/carry*/MANIFEST.json)"]
 if missing:
     print(f"gpu_check.sh: never installed here: {missing}; build _device/carry with scripts/prepare_gpu_carry.py "
-          "and carry it (README, 'The GPU check')", file=sys.stderr)
+          "and carry it (docs/scaling-out.md, 'An offline install')", file=sys.stderr)
 record = {"status": "incomplete" if missing else "ok", "missing": missing,
           "seconds": round(time.time() - start, 1), "carried_tarballs": tarballs, "installed_tarballs": done,
           "debs_unpacked": debs, "site": str(site), "vk_icd": os.environ.get("VK_ICD_FILENAMES")}

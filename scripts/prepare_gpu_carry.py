@@ -13,7 +13,7 @@ the stack is in their image: see the device notes' package list). This script, r
    package only where the machine's ldconfig lacks its library) and ``MANIFEST.json`` (its ``tarballs``
    are what the install must have unpacked);
 4. if the carry and the checkout exceed `--limit-mib`, splits it: ``_device/carry1/`` (SAPIEN) and
-   ``_device/carry2/`` (the rest), for two calls on the same warm machine (README, "The GPU check").
+   ``_device/carry2/`` (the rest), for two calls on the same warm machine (docs/scaling-out.md, "An offline install").
 
 ``--verify`` then unpacks the non-SAPIEN tarball here and makes PickCube-v1 and the OTA env from it with
 this machine's SAPIEN (so the trimmed ManiSkill is checked before a GPU is spent on it).

@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # Installs ota-skill and what it needs on a Debian 12/13 machine (run as root, or with sudo).
 #   system: Vulkan loader + Mesa lavapipe >= 24.3 (software rendering) where no NVIDIA driver is present
-#   python: torch (CPU build 2.13.0 where there is no CUDA), then this package with its test extras
+#   python: torch (CPU build 2.13.0 where there is no CUDA), then this package with its test and ray extras
 # Usage: bash scripts/setup.sh            (into the active Python / virtualenv)
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -52,7 +52,7 @@ install_python() {
   else
     $PY -m pip install -q torch==2.13.0   # the CPU build
   fi
-  $PY -m pip install -q -e ".[test]"
+  $PY -m pip install -q -e ".[test,ray]"
 }
 
 install_system

@@ -1,7 +1,9 @@
 """The benchmark end to end on the smoke profile (issue 5's CI check), its plan, its reuse of finished runs and
 its redoing of runs whose code changed."""
 
+import importlib
 import json
+import os
 import shutil
 from pathlib import Path
 
@@ -60,7 +62,8 @@ def test_unknown_method_is_an_argument_error(capsys):
 
 
 def test_ray_executor_on_a_local_instance_writes_to_the_same_csv(smoke_bench, tmp_path):
-    ray = pytest.importorskip("ray")
+    # Ray is the [ray] extra: skipped without it, except where CI installs it and says so (OTA_REQUIRE_RAY=1)
+    ray = importlib.import_module("ray") if os.environ.get("OTA_REQUIRE_RAY") else pytest.importorskip("ray")
     root, _ = smoke_bench
     results = root / "lb" / "results.csv"
     args = ["--tasks", "press_switch", "--methods", "c2f_front", "--profile", "smoke", "--seeds", "1",

@@ -558,22 +558,23 @@ def test_module_entry_point(board):
     assert "LEADERBOARD.md" in out.stdout
 
 
-README = Path(__file__).parents[1] / "README.md"
+ROOT = Path(__file__).parents[1]
+RESULTS_PAGE = ROOT / "docs" / "results.md"
 
 
 def test_readme_tables_are_rebuilt_from_their_files_and_a_stale_cell_is_caught(tmp_path):
     from ota_skill.leaderboard import readme
-    root = README.parent
-    assert readme.check_readme(README, root) == []
-    copy = tmp_path / "README.md"
-    copy.write_text(README.read_text().replace("| Random (active) | 0.00 |", "| Random (active) | 0.50 |"))
-    assert readme.check_readme(copy, root) == ["outcomes"]
-    written = readme.write_readme(copy, root)
-    assert written == ["outcomes", "levers", "updates", "seeds", "seed_grid", "measurements", "vor"]
-    assert readme.check_readme(copy, root) == [] and copy.read_text() == README.read_text()
+    from ota_skill.leaderboard.cli import GENERATED_DOCS
+    assert all(readme.check_readme(ROOT / name, ROOT) == [] for name in GENERATED_DOCS)
+    copy = tmp_path / "results.md"
+    copy.write_text(RESULTS_PAGE.read_text().replace("| Random (active) | 0.00 |", "| Random (active) | 0.50 |"))
+    assert readme.check_readme(copy, ROOT) == ["outcomes"]
+    written = readme.write_readme(copy, ROOT)
+    assert written == ["outcomes", "levers", "updates", "seeds", "seed_grid", "measurements"]
+    assert readme.check_readme(copy, ROOT) == [] and copy.read_text() == RESULTS_PAGE.read_text()
     copy.write_text("<!-- table: nope -->\n| a |\n<!-- end table -->\n")
     with pytest.raises(ValueError, match="unknown generated tables"):
-        readme.check_readme(copy, root)
+        readme.check_readme(copy, ROOT)
 
 
 def test_updates_table_reads_the_plain_curves_only_and_averages_them(tmp_path):

@@ -5,7 +5,7 @@ from pathlib import Path
 
 from ota_skill.utils.cli import ERROR_EXIT, prog, run_command
 
-GENERATED_DOCS: tuple[str, ...] = ("README.md", "docs/results.md")
+GENERATED_DOCS: tuple[str, ...] = ("README.md", "docs/tasks.md", "docs/methods.md", "docs/results.md")
 """The files holding generated tables (`ota_skill.leaderboard.readme`), relative to the repository root:
 ``--readme`` with no file rebuilds (or checks) these."""
 

@@ -2,10 +2,11 @@
 (``python -m ota_skill.leaderboard --readme``).
 
 Each table sits between ``<!-- table: <name> (...) -->`` and ``<!-- end table -->`` in one of
-`cli.GENERATED_DOCS` (the README's leaderboard snapshot, the measurement log in ``docs/results.md``);
-`README_TABLES` names its source file and its builder. ``--readme`` rewrites the tables in place, ``--readme
---check`` fails where a committed table differs from what its file gives. Numbers are rounded half up from their
-decimal form (0.075 -> 0.08), as a reader would; the snapshot prints its averages as LEADERBOARD.md does.
+`cli.GENERATED_DOCS` (the README's leaderboard snapshot, the VOR table in ``docs/tasks.md``, the profiles in
+``docs/methods.md``, the measurement log in ``docs/results.md``); `README_TABLES` names its source file and its builder. ``--readme`` rewrites the tables in
+place, ``--readme --check`` fails where a committed table differs from what its file gives. Numbers are rounded
+half up from their decimal form (0.075 -> 0.08), as a reader would; the snapshot prints its averages as
+LEADERBOARD.md does.
 """
 import json
 import re
@@ -18,7 +19,7 @@ import pandas as pd
 from ota_skill.leaderboard.display import markdown_table, method_label
 from ota_skill.leaderboard.paper import read_paper_results
 from ota_skill.names import METHODS, TASKS, paper_name
-from ota_skill.training.profiles import PROFILES
+from ota_skill.training.profiles import PROFILES, describe
 from ota_skill.utils.files import atomic_write_text
 
 CAMERAS = ("front", "overhead", "wrist")
@@ -197,6 +198,14 @@ def snapshot_table(csv: Path) -> str:
     raise ValueError(f"{csv}: no row covers every task at its profile's protocol")
 
 
+def profiles_table(source: Path) -> str:
+    """The training profiles (`ota_skill.training.profiles`, whose module `source` is): per profile its evaluation
+    protocol and what it changes against the released settings (`profiles.describe`)."""
+    return markdown_table(pd.DataFrame([{"profile": f"`{name}`", "evaluation: episodes × seeds per task":
+                                         f"{p.episodes}×{p.seeds}", "against the released settings": describe(p)}
+                                        for name, p in PROFILES.items()]))
+
+
 def measurements_table(csv: Path) -> str:
     """What was measured on the 2-core machine, each with the command that measures it (`measurements.csv`)."""
     return markdown_table(pd.read_csv(csv, dtype=str, keep_default_na=False))
@@ -211,6 +220,7 @@ README_TABLES: dict[str, tuple[str, Callable[[Path], str]]] = {
     "seeds": ("benchmarks/results/seeds", seeds_table),
     "seed_grid": ("benchmarks/results/four_seeds.csv", seed_grid_table),
     "snapshot": ("leaderboard/results.csv", snapshot_table),
+    "profiles": ("ota_skill/training/profiles.py", profiles_table),
 }
 """Table name -> (its source file relative to the repository root, its builder)."""
 BLOCK = re.compile(r"(<!-- table: (\w+)[^\n]*-->\n)(.*?)(<!-- end table -->)", re.S)

@@ -89,7 +89,7 @@ def read_manifest(folder: str | Path) -> Submission:
     folder = Path(folder)
     path = folder / MANIFEST
     if not path.is_file():
-        raise SubmissionError(f"{folder}: no {MANIFEST}; see leaderboard/README.md, 'Submitting a policy'")
+        raise SubmissionError(f"{folder}: no {MANIFEST}; see docs/leaderboard.md, 'Submitting a policy'")
     try:
         data = json.loads(path.read_text())
     except (json.JSONDecodeError, UnicodeDecodeError) as e:
