@@ -340,7 +340,7 @@ def board(tmp_path):
 
 def table_rows(md: str, title: str) -> list[list[str]]:
     """The cells of the markdown table under a heading that starts with `title`."""
-    block = md.split(f"### {title}", 1)[1].split("###", 1)[0]
+    block = md.split(f"### {title}", 1)[1].split("\n#", 1)[0]  # up to the next heading, of any level
     return [[c.strip() for c in ln.strip("|").split(" | ")] for ln in block.splitlines()
             if ln.startswith("|") and not ln.startswith("| ---")]
 
