@@ -3,10 +3,10 @@
 
 Each table sits between ``<!-- table: <name> (...) -->`` and ``<!-- end table -->`` in one of
 `cli.GENERATED_DOCS` (the README's leaderboard snapshot, the VOR table in ``docs/tasks.md``, the profiles in
-``docs/methods.md``, the measurement log in ``docs/results.md``); `README_TABLES` names its source file and its builder. ``--readme`` rewrites the tables in
-place, ``--readme --check`` fails where a committed table differs from what its file gives. Numbers are rounded
-half up from their decimal form (0.075 -> 0.08), as a reader would; the snapshot prints its averages as
-LEADERBOARD.md does.
+``docs/methods.md``, the measurement log in ``docs/results.md``); `README_TABLES` names its source file and its
+builder. ``--readme`` rewrites the tables in place, ``--readme --check`` fails where a committed table differs from
+what its file gives. Numbers are rounded half up from their decimal form (0.075 -> 0.08), as a reader would; the
+snapshot prints its averages as LEADERBOARD.md does.
 """
 import json
 import re
