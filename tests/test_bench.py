@@ -1,8 +1,11 @@
 """The benchmark end to end on the smoke profile (issue 5's CI check), its plan, its reuse of finished runs and
 its redoing of runs whose code changed."""
 
+import importlib
 import json
+import os
 import shutil
+from pathlib import Path
 
 import pytest
 
@@ -59,7 +62,8 @@ def test_unknown_method_is_an_argument_error(capsys):
 
 
 def test_ray_executor_on_a_local_instance_writes_to_the_same_csv(smoke_bench, tmp_path):
-    ray = pytest.importorskip("ray")
+    # Ray is the [ray] extra: skipped without it, except where CI installs it and says so (OTA_REQUIRE_RAY=1)
+    ray = importlib.import_module("ray") if os.environ.get("OTA_REQUIRE_RAY") else pytest.importorskip("ray")
     root, _ = smoke_bench
     results = root / "lb" / "results.csv"
     args = ["--tasks", "press_switch", "--methods", "c2f_front", "--profile", "smoke", "--seeds", "1",
@@ -152,7 +156,8 @@ def test_the_cli_hands_ray_runs_of_an_importable_module():
     import runpy
 
     cli = runpy.run_module("ota_skill.bench", run_name="ota_skill_bench_cli")  # the command's code, main not called
-    assert cli["run_all"] is grid.run_all
+    assert "execute" not in cli and "Run" not in cli  # the command line defines nothing Ray runs
+    assert "from ota_skill.benchmark.grid import" in Path(cli["__file__"]).read_text()
     assert grid.execute.__module__ == grid.Run.__module__ == "ota_skill.benchmark.grid"
     run = Run("ours", "press_switch", 0, "smoke", 1)
     assert pickle.loads(pickle.dumps((grid.execute, run))) == (grid.execute, run)
