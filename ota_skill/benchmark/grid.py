@@ -165,7 +165,9 @@ def outdated(results: Path, runs: list[Run]) -> list[str]:
     if not results.exists():
         return []
     rows = leaderboard.read_results(results)
-    rows = rows[~rows.submission].set_index(["method", "task", "seed", "profile"])
+    by_run = ["method", "task", "seed", "profile"]  # each run's row at its most updates, not its checkpoints' rows
+    rows = rows[~rows.submission].sort_values("updates", kind="stable").drop_duplicates(by_run, keep="last")
+    rows = rows.set_index(by_run)
     out = []
     for run in runs:
         key = (run.method, run.task, run.seed, run.profile)

@@ -1,5 +1,5 @@
 """The figures of `LEADERBOARD.md`, each PNG with the data it plots beside it (`figures/<name>.csv`): result
-proportions, chosen viewpoints, what looking costs."""
+proportions, chosen viewpoints, what looking costs, SR against updates."""
 from pathlib import Path
 
 import numpy as np
@@ -8,10 +8,11 @@ from matplotlib.figure import Figure
 
 from ota_skill.evaluation.metrics import EpisodeRecord, episode_values
 from ota_skill.leaderboard.display import method_label, present_runs
-from ota_skill.names import KNOWN_METHODS, TASK_TITLES
+from ota_skill.leaderboard.schema import PROFILES
+from ota_skill.names import KNOWN_METHODS, METHODS, TASK_TITLES
 from ota_skill.utils.files import atomic_write, atomic_write_text
 
-FIGURE_PREFIXES = ("result_proportion_", "viewpoints_", "looking_")
+FIGURE_PREFIXES = ("result_proportion_", "viewpoints_", "looking_", "compute")
 """Names of the generated figures; `render` removes files of these names that it no longer generates."""
 FIGURE_TOLERANCE = 5.0
 """RMS difference (grey levels, 0-255; matplotlib's `compare_images`) under which `check` takes a committed PNG
@@ -92,3 +93,25 @@ def looking_figure(df: pd.DataFrame, records: dict[str, list[EpisodeRecord]], pr
     _save(fig, path, data)
     return True
 
+
+
+def compute_figure(points: pd.DataFrame, path: Path) -> None:
+    """Mean SR over tasks against training updates (log scale) per method and profile, with 95% intervals; the
+    paper's value at its updates as a star in the method's colour (`compute.compute_points`)."""
+    fig = Figure(figsize=(7.5, 4.5))
+    ax = fig.add_subplot()
+    colours = {m: f"C{i}" for i, m in enumerate(METHODS)}
+    measured = points[points.source == "measured"]
+    styles = {p: s for p, s in zip([p for p in PROFILES if p in set(measured.profile)], ("-", "--", ":", "-."))}
+    for (method, profile), g in measured.groupby(["method", "profile"], sort=False):
+        g = g.sort_values("updates")
+        low, high = (g.sr - g.low).fillna(0).clip(lower=0), (g.high - g.sr).fillna(0).clip(lower=0)
+        ax.errorbar(g.updates, g.sr, yerr=[low, high], color=colours[method], linestyle=styles[profile], marker="o",
+                    markersize=4, capsize=3, label=f"{method_label(method, False)} ({profile})")
+    for p in points[points.source == "paper"].itertuples():
+        ax.plot([p.updates], [p.sr], marker="*", markersize=11, color=colours[p.method], linestyle="none")
+    ax.set_xscale("log")
+    ax.set(xlabel="training updates (log scale)", ylabel="mean SR over tasks", ylim=(-0.02, 1.02),
+           title="SR against updates (95% intervals); ★ the paper at its 40,000 updates")
+    ax.legend(loc="upper left", bbox_to_anchor=(1, 1), fontsize=8)
+    _save(fig, path, points)

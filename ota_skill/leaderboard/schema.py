@@ -105,7 +105,9 @@ RESULTS_SCHEMA: tuple[Column, ...] = _KEY_COLUMNS + (
     Column("episodes", "int", "evaluation episodes behind the metrics", low=1),
     *_metric_columns(),
     *_looking_columns(),
-    Column("updates", "int", "training updates (gradient steps)", low=0),
+    Column("updates", "int", "training updates (gradient steps) of the weights evaluated; part of the key, so a run's "
+                             "checkpoints have rows of their own (0: a submission, whose training is not recorded)",
+           low=0),
     Column("demos", "int", "demonstrations per task used in training", low=0),
     Column("device", "str", "where it ran, e.g. `cpu` or `cuda (NVIDIA H100)`"),
     Column("package_version", "str", "`ota_skill.__version__`"),
@@ -131,8 +133,14 @@ RESULTS_LAYOUTS: dict[int, tuple[str, ...]] = {
 }
 """Header of each `results.csv` schema version that is still read."""
 
-RESULTS_KEY: tuple[str, ...] = tuple(c.name for c in _KEY_COLUMNS)
-"""What identifies a run: a rerun with the same key replaces the row."""
+RUN_KEY: tuple[str, ...] = tuple(c.name for c in _KEY_COLUMNS)
+"""What identifies a training run (method, task, seed, profile, submission); `viewpoints.csv`'s rows of a run are
+replaced together by it."""
+
+RESULTS_KEY: tuple[str, ...] = RUN_KEY + ("updates",)
+"""What identifies a row of `results.csv`: a run evaluated at an update count (its end of training, or one of its
+checkpoints); a rerun with the same key replaces the row. Files written before `updates` joined the key have one
+row per run, so they read unchanged."""
 
 VIEWPOINTS_SCHEMA: tuple[Column, ...] = _KEY_COLUMNS + (
     Column("episode", "int", "evaluation episode index", low=0),
@@ -141,9 +149,10 @@ VIEWPOINTS_SCHEMA: tuple[Column, ...] = _KEY_COLUMNS + (
     Column("phi", "float", "camera azimuth, radians", low=-math.pi, high=math.pi),
     Column("success", "bool", "the episode succeeded (the paper plots successful episodes)"),
 )
-"""Columns of `viewpoints.csv`, in file order; unique per `RESULTS_KEY` + (episode, step)."""
+"""Columns of `viewpoints.csv`, in file order; unique per `RUN_KEY` + (episode, step): the viewpoints of a run's
+evaluation at the end of its training (its row in Tables I-III), not of its checkpoints."""
 
-VIEWPOINTS_UNIQUE: tuple[str, ...] = RESULTS_KEY + ("episode", "step")
+VIEWPOINTS_UNIQUE: tuple[str, ...] = RUN_KEY + ("episode", "step")
 """What identifies a row of `viewpoints.csv`."""
 
 

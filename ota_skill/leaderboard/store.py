@@ -20,6 +20,7 @@ from ota_skill.leaderboard.schema import (
     RESULTS_KEY,
     RESULTS_LAYOUTS,
     RESULTS_SCHEMA,
+    RUN_KEY,
     VIEWPOINTS_SCHEMA,
     VIEWPOINTS_UNIQUE,
     Column,
@@ -166,8 +167,9 @@ def _cell(value: object, col: Column) -> str:
 
 
 def _upsert(path: Path, rows: Iterable[dict], schema: tuple[Column, ...], unique: tuple[str, ...],
+            replace: tuple[str, ...],
             upgrade: Callable[[pd.DataFrame], pd.DataFrame] = lambda raw: raw) -> pd.DataFrame:
-    """Replace every run (`RESULTS_KEY`) present in `rows` by `rows`; keep all other rows verbatim.
+    """Replace every row whose `replace` key is present in `rows` by `rows`; keep all other rows verbatim.
 
     `upgrade` turns the existing file's raw frame into the current layout first.
     """
@@ -184,7 +186,7 @@ def _upsert(path: Path, rows: Iterable[dict], schema: tuple[Column, ...], unique
         if path.exists():
             old_raw = upgrade(_read_raw(path))
             old = _parse(old_raw, schema, unique, str(path))
-            key = list(RESULTS_KEY)
+            key = list(replace)
             replaced = pd.MultiIndex.from_frame(old[key]).isin(pd.MultiIndex.from_frame(new[key]))
             raw = pd.concat([old_raw[~replaced], new_raw], ignore_index=True)
         typed = _parse(raw, schema, unique, str(path))
@@ -195,13 +197,14 @@ def _upsert(path: Path, rows: Iterable[dict], schema: tuple[Column, ...], unique
 
 
 def upsert_rows(path: str | Path, rows: Iterable[dict]) -> pd.DataFrame:
-    """Write result rows (dicts with every `RESULTS_SCHEMA` column) into `results.csv`, replacing same-key rows."""
-    return _upsert(Path(path), rows, RESULTS_SCHEMA, RESULTS_KEY, _upgrade_results)
+    """Write result rows (dicts with every `RESULTS_SCHEMA` column) into `results.csv`, replacing same-key rows
+    (`RESULTS_KEY`: a run's rows at other update counts stay)."""
+    return _upsert(Path(path), rows, RESULTS_SCHEMA, RESULTS_KEY, RESULTS_KEY, _upgrade_results)
 
 
 def upsert_viewpoints(path: str | Path, rows: Iterable[dict]) -> pd.DataFrame:
     """Write viewpoint rows into `viewpoints.csv`, replacing all earlier rows of the same runs."""
-    return _upsert(Path(path), rows, VIEWPOINTS_SCHEMA, VIEWPOINTS_UNIQUE)
+    return _upsert(Path(path), rows, VIEWPOINTS_SCHEMA, VIEWPOINTS_UNIQUE, RUN_KEY)
 
 
 def read_records(df: pd.DataFrame, results_csv: str | Path) -> dict[str, list[EpisodeRecord]]:

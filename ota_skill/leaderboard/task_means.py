@@ -24,6 +24,8 @@ class Cell:
     mean: float
     std: float
     """Population std over seeds."""
+    seed_means: tuple[float, ...]
+    """Each seed's metric (its row's value)."""
     values: list[np.ndarray] | None
     """Per seed, the episode values (`metrics.episode_values`); None where unknown."""
     episodes: tuple[int, ...]
@@ -66,7 +68,7 @@ def _task_cell(rows: pd.DataFrame, metric: str, records: dict[str, list[EpisodeR
     episodes = tuple(int(e) for e in rows.episodes)
     protocol = profiles.PROFILES.get(profile)
     short = protocol is not None and (min(episodes) < protocol.episodes or len(rows) < protocol.seeds)
-    return Cell(float(rows[metric].mean()), float(rows[metric].std(ddof=0)),
+    return Cell(float(rows[metric].mean()), float(rows[metric].std(ddof=0)), tuple(float(v) for v in rows[metric]),
                  None if any(v is None for v in values) else values, episodes, short)
 
 

@@ -1,0 +1,82 @@
+"""How each method grows with compute: its mean SR over tasks against training updates, per profile, from the
+results rows of a run at several update counts (its checkpoints; `RESULTS_KEY` holds `updates`), beside the paper's
+at its 40,000 updates.
+
+`main_rows` picks what Tables I-III show: each run's row at its most updates (the end of its training); the rows at
+fewer updates are its checkpoints and appear here only.
+"""
+from __future__ import annotations
+
+import pandas as pd
+
+from ota_skill.evaluation.metrics import EpisodeRecord
+from ota_skill.leaderboard.aggregates import aggregate
+from ota_skill.leaderboard.blocks import paper_budget
+from ota_skill.leaderboard.display import markdown_table, method_label
+from ota_skill.leaderboard.paper import PAPER
+from ota_skill.leaderboard.schema import PROFILES, RUN_KEY
+from ota_skill.leaderboard.task_means import interval_name, method_cells
+from ota_skill.names import METHODS
+
+PAPER_UPDATES = 40_000
+"""The paper's training updates (its released setting, `baselines/ours.json`), where its values are marked."""
+POINT_COLUMNS = ("method", "profile", "updates", "source", "tasks", "seeds", "sr", "low", "high")
+"""Columns of the compute points (`compute_points`, the figure's data)."""
+
+
+def main_rows(df: pd.DataFrame) -> pd.DataFrame:
+    """Each run's row at its most updates: the rows of Tables I-III (the others are the run's checkpoints)."""
+    most = df.groupby(list(RUN_KEY)).updates.transform("max")
+    return df[df.updates == most]
+
+
+def compute_points(df: pd.DataFrame, records: dict[str, list[EpisodeRecord]]) -> pd.DataFrame:
+    """One point per (method, profile, update count) of the project's methods (mean SR over the tasks with rows
+    at that count, its stratified bootstrap interval), then the paper's at `PAPER_UPDATES`; `POINT_COLUMNS`."""
+    own = df[~df.submission & df.method.isin(METHODS)]
+    out = []
+    for method in METHODS:
+        for profile in PROFILES:
+            runs = own[(own.method == method) & (own.profile == profile)]
+            for updates in sorted(runs.updates.unique()):
+                cells = method_cells(runs[runs.updates == updates], method, False, "sr", records)
+                agg = aggregate(cells, interval_name(method, False, profile, "sr", cells))
+                low, high = agg.mean_interval or (float("nan"), float("nan"))
+                seeds = "/".join(str(n) for n in sorted({len(c.episodes) for c in cells.values()}))
+                out.append((method, profile, int(updates), "measured", len(cells), seeds, agg.mean, low, high))
+        if method in PAPER["sr"] and (own.method == method).any():
+            mean, _ = PAPER["sr"][method]["avg"]
+            out.append((method, "paper", PAPER_UPDATES, "paper", 8, "3", mean, float("nan"), float("nan")))
+    return pd.DataFrame(out, columns=list(POINT_COLUMNS))
+
+
+def _point_text(p) -> str:
+    """`mean [low, high] (tasks×seeds)`; the bare mean where there is no interval."""
+    interval = "" if pd.isna(p.low) else f" [{p.low:.2f}, {p.high:.2f}]"
+    return f"{p.sr:.2f}{interval} ({p.tasks}×{p.seeds})"
+
+
+def compute_table(points: pd.DataFrame) -> str:
+    """Per method and profile, the mean SR at each update count measured (`mean [low, high] (k tasks × seeds)`),
+    and the paper's at `PAPER_UPDATES`."""
+    measured = points[points.source == "measured"]
+    counts = sorted(int(u) for u in measured.updates.unique())
+    rows = []
+    for (method, profile), g in measured.groupby(["method", "profile"], sort=False):
+        at = {int(p.updates): p for p in g.itertuples()}
+        cells = [_point_text(at[u]) if u in at else "–" for u in counts]
+        paper = points[(points.source == "paper") & (points.method == method)]
+        rows.append([method_label(method, False), f"`{profile}`", *cells,
+                     f"{paper.sr.iloc[0]:.2f}" if len(paper) else "–"])
+    columns = ["Method", "Profile", *(f"SR at {u} updates" for u in counts), f"paper at {PAPER_UPDATES} updates"]
+    return markdown_table(pd.DataFrame(rows, columns=columns))
+
+
+def compute_section(points: pd.DataFrame, figure: str | None) -> str:
+    """The markdown of the compute section: what it shows, the table, the figure."""
+    text = ("## How each method grows with compute\n\n"
+            "Mean SR over the tasks with rows at each update count, with its 95% stratified bootstrap interval "
+            "(tasks×seeds per task), per method and profile: a profile's runs evaluated at several update counts "
+            "(their checkpoints) give a curve; the last column is the paper's mean over its 8 tasks "
+            f"({paper_budget()}).\n\n{compute_table(points)}")
+    return text + (f"\n\n![compute]({figure})" if figure else "")
