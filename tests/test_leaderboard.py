@@ -1,6 +1,7 @@
 """Leaderboard: schema validation, atomic upserts, rendered tables and figures."""
 import math
 import os
+import re
 import subprocess
 import sys
 from pathlib import Path
@@ -338,16 +339,26 @@ def board(tmp_path):
     return results
 
 
-def table_rows(md: str, title: str) -> list[list[str]]:
-    """The cells of the markdown table under a heading that starts with `title`."""
-    block = md.split(f"### {title}", 1)[1].split("###", 1)[0]
-    return [[c.strip() for c in ln.strip("|").split(" | ")] for ln in block.splitlines()
+def section(md: str, title: str) -> str:
+    """The text under the `###` heading that starts with `title`, to the next `###` heading (`####` stays in)."""
+    return re.split(r"\n### ", md.split(f"### {title}", 1)[1], maxsplit=1)[0]
+
+
+def table_rows(md: str, title: str, block: str | None = None) -> list[list[str]]:
+    """The cells of the first markdown table under a heading that starts with `title` (and, with `block`, under
+    its `####` block heading that starts with it)."""
+    text = section(md, title)
+    if block is not None:
+        text = text.split(f"#### {block}", 1)[1].split("\n#### ", 1)[0]
+    table = text[text.index("\n|"):].split("\n\n", 1)[0]
+    return [[c.strip() for c in ln.strip("|").split(" | ")] for ln in table.splitlines()
             if ln.startswith("|") and not ln.startswith("| ---")]
 
 
-def labelled(table: list[list[str]]) -> dict[tuple[str, str], list[str]]:
-    """Rows by (method, source); a paper row has the method of the row above it."""
-    return {(r[0] or prev[0], r[1]): r for prev, r in zip([table[0]] + table, table)}
+def labelled(table: list[list[str]], method: int = 0) -> dict[tuple[str, str], list[str]]:
+    """Rows by (method, source), the method in column `method`; a paper row has the method of the row above it."""
+    source = table[0].index("Source")
+    return {(r[method] or prev[method], r[source]): r for prev, r in zip([table[0]] + table, table)}
 
 
 def interval(cell: str) -> tuple[float, float]:
@@ -356,39 +367,55 @@ def interval(cell: str) -> tuple[float, float]:
     return float(low), float(high)
 
 
+RANKED, PARTIAL, PRIVILEGED = "Learned methods, ranked", "Partial", "Privileged"
+"""The block headings, as `table_rows` matches them."""
+
+
 def test_render_tables(board):
     md = lb.render(board, board.parent).read_text()
     assert "## Profile `quick`" in md
-    assert "profile `quick` · updates 100 · demos 30 · training seeds 0/1 · episodes 10 per seed · device cpu · †" in md
-    t1 = table_rows(md, "Table I")
-    assert t1[0] == ["Method", "Source", "Open Drawer", "Press Switch", "On Average", "Rank"]
-    by_label = labelled(t1)
-    c2f = by_label[("C2F (front)", "measured")]
-    assert c2f[2] == "–" and c2f[3].startswith("0.50 [") and c2f[3].endswith("] (10×1)")
-    assert c2f[4].startswith("0.50 [") and c2f[4].endswith("(1 task) ‡") and c2f[5] == "–"  # not on every task
-    low, high = interval(c2f[3])
-    assert 0.1 <= low < 0.5 < high <= 0.9  # 5 of 10: bootstrapped from the count, no records needed
-    assert by_label[("C2F (front)", "paper")][2:] == ["0.37 ± 0.04", "0.86 ± 0.06", "0.50 ± 0.30", ""]
+    ranked_budget = "profile `quick` · 100 updates · 30 demos · 2 training seeds per task · 10 episodes per seed · " \
+                    "device cpu"
+    assert section(md, "Table I").split("#### ")[1].splitlines()[2] == ranked_budget
+    t1 = table_rows(md, "Table I", RANKED)
+    assert t1[0] == ["Rank", "Method", "Observes", "Budget", "Source", "Open Drawer", "Press Switch", "On Average",
+                     "IQM"]
+    by_label = labelled(t1, method=1)
     # ours: open drawer (0.4, 0.6), press switch (0.7, 0.9) over 2 seeds; average over the two task means 0.5 and 0.8
     ours = by_label[("Ours (active)", "measured")]
-    assert [c.split(" [")[0] for c in ours[2:5]] == ["0.50", "0.80", "0.65"]
-    assert ours[2].endswith("(10×2)") and ours[3].endswith("(10×2)") and ours[4].endswith("(2 tasks)")
-    assert ours[5] == "1" and interval(ours[3])[0] < 0.8 < interval(ours[3])[1]
-    assert by_label[("Ours (active)", "paper")][2:] == ["0.50 ± 0.03", "0.85 ± 0.03", "0.76 ± 0.15", ""]
-    sub = by_label[("my_policy †", "measured")]
-    assert sub[2] == "–" and sub[3].startswith("0.20 [") and sub[4].endswith("‡") and sub[5] == "–"
-    assert ("my_policy †", "paper") not in by_label
-    t2 = table_rows(md, "Table II")  # EL of rows with successes and no records: no interval
-    assert t2[1][2:] == ["–", "5.00 (10×1)", "5.00 ± 0.00 (1 task) ‡", "–"]
-    assert t2[2][4] == "6.80 ± 2.20"
-    assert labelled(t2)[("Ours (active)", "measured")][2:] == ["5.00 ± 0.00 (10×2)", "5.00 ± 0.00 (10×2)",
-                                                               "5.00 ± 0.00 (2 tasks)", "1"]
-    t3 = table_rows(md, "Table III")
+    assert ours[:4] == ["1", "Ours (active)", "active camera (RGB-D)", ranked_budget.split(" · ", 1)[1]]
+    assert [c.split(" [")[0] for c in ours[5:8]] == ["0.50", "0.80", "0.65"]
+    assert ours[5].endswith("(10×2)") and ours[6].endswith("(10×2)") and ours[7].endswith("(2 tasks)")
+    assert interval(ours[6])[0] < 0.8 < interval(ours[6])[1]
+    assert ours[8].startswith("0.65 [")  # IQM of 0.4, 0.6, 0.7, 0.9: the middle two
+    paper = by_label[("Ours (active)", "paper")]
+    assert paper[3].startswith("the paper's: 40000 updates") and paper[5:] == ["0.50 ± 0.03", "0.85 ± 0.03",
+                                                                                "0.68 (these 2 tasks)", ""]
+    # C2F on one task and the submission are partial: their own block, not ranked, each row's budget its own
+    partial = labelled(table_rows(md, "Table I", PARTIAL))
+    assert table_rows(md, "Table I", PARTIAL)[0][0] == "Method"  # no Rank column
+    c2f = partial[("C2F (front)", "measured")]
+    assert c2f[1] == "front camera (RGB-D)" and c2f[4] == "–" and c2f[5].endswith("] (10×1)")
+    assert c2f[6].startswith("0.50 [") and c2f[6].endswith("(1 task) ‡")
+    low, high = interval(c2f[5])
+    assert 0.1 <= low < 0.5 < high <= 0.9  # 5 of 10: bootstrapped from the count, no records needed
+    sub = partial[("my_policy †", "measured")]
+    assert sub[1] == "not declared" and sub[2].startswith("updates not recorded · demos not recorded")
+    assert sub[5].startswith("0.20 [") and sub[6].endswith("‡") and ("my_policy †", "paper") not in partial
+    assert "updates per row (Budget column) · demos per row (Budget column) · 1 training seed per task" in \
+        section(md, "Table I").split(f"#### {PARTIAL}", 1)[1]
+    t2 = labelled(table_rows(md, "Table II", PARTIAL))  # EL of rows with successes and no records: no interval
+    assert t2[("C2F (front)", "measured")][4:] == ["–", "5.00 (10×1)", "5.00 ± 0.00 (1 task) ‡", "5.00"]
+    assert labelled(table_rows(md, "Table II", RANKED), method=1)[("Ours (active)", "measured")][5:] == [
+        "5.00 ± 0.00 (10×2)", "5.00 ± 0.00 (10×2)", "5.00 ± 0.00 (2 tasks)", "5.00"]
+    assert table_rows(md, "Table II", RANKED)[1][0] == "–"  # no interval, no rank
+    t3 = table_rows(md, "Table III", PARTIAL)
     assert t3[0][2] == "Episodes×seeds"
     assert t3[1] == ["C2F (front)", "measured", "10×1 (1 task) ‡", "0.0% / 0.0%", "N/A", "2.00 ± 0.00", "3.00 ± 0.00"]
     assert t3[2] == ["", "paper", "", "0.0% / 0.0%", "0.0% / 0.0%", "3.41 ± 2.28", "4.17 ± 2.74"]
-    assert t3[4] == ["", "paper", "", "3.5% / 6.9%", "6.8% / 25.1%", "1.64 ± 0.61", "2.15 ± 1.03"]
-    assert "No row of this profile carries these columns yet" in md.split("### What looking costs", 1)[1]
+    assert table_rows(md, "Table III", RANKED)[2] == ["", "paper", "", "3.5% / 6.9%", "6.8% / 25.1%", "1.64 ± 0.61",
+                                                      "2.15 ± 1.03"]
+    assert "No row of this profile carries these columns yet" in section(md, "What looking costs")
     assert "### Ablation" not in md and "### Demo count" not in md
 
 
@@ -397,19 +424,22 @@ def test_known_intervals_marks_and_ranks(tmp_path):
     lb.upsert_rows(results, [row(method="ours", sr=0.0, el=10.0), row(method="bc_active", sr=0.1),
                              row(method="oracle", sr=1.0, el=3.0), row(method="c2f_front", sr=0.6, episodes=5),
                              row(method="c2f_wrist", sr=0.25)])
-    t1 = labelled(table_rows(lb.render(results, tmp_path).read_text(), "Table I"))
-    assert t1[("Ours (active)", "measured")][2:] == ["0.00 [0.00, 0.00] (10×1)", "0.00 [0.00, 0.00] (1 task)", "4"]
-    assert t1[("BC (active)", "measured")][2:] == ["0.10 [0.00, 0.30] (10×1)", "0.10 [0.00, 0.30] (1 task)", "3"]
-    assert t1[("Oracle (full views)", "measured")][2:] == ["1.00 [1.00, 1.00] (10×1)", "1.00 [1.00, 1.00] (1 task)",
-                                                           "1"]
-    c2f = t1[("C2F (front)", "measured")]  # 5 episodes, fewer than quick's 10: marked, not ranked
-    assert c2f[2].endswith("(5×1) ‡") and c2f[3].endswith("(1 task) ‡") and c2f[4] == "–"
-    assert t1[("C2F (wrist)", "measured")][2] == "0.25 (10×1)"  # 2.5 of 10 episodes is no count: no interval
-    t2 = labelled(table_rows(lb.render(results, tmp_path).read_text(), "Table II"))
-    assert t2[("Ours (active)", "measured")][2] == "10.00 [10.00, 10.00] (10×1)"  # no success: every episode is 10
-    ranks = {k[0]: r[4] for k, r in t2.items() if k[1] == "measured"}
-    assert ranks == {"Oracle (full views)": "1", "BC (active)": "2", "C2F (wrist)": "2", "Ours (active)": "4",
-                     "C2F (front)": "–"}  # EL: 3 < 5 = 5 < 10, ties share a rank
+    md = lb.render(results, tmp_path).read_text()
+    t1 = labelled(table_rows(md, "Table I", RANKED), method=1)
+    assert t1[("Ours (active)", "measured")][5:7] == ["0.00 [0.00, 0.00] (10×1)", "0.00 [0.00, 0.00] (1 task)"]
+    assert t1[("BC (active)", "measured")][5:7] == ["0.10 [0.00, 0.30] (10×1)", "0.10 [0.00, 0.30] (1 task)"]
+    assert t1[("Oracle (full views)", "measured")][5:7] == ["1.00 [1.00, 1.00] (10×1)", "1.00 [1.00, 1.00] (1 task)"]
+    # Oracle's [1, 1] is above the rest; Ours' [0, 0] touches BC's [0, 0.3]: they share rank 2; C2F (wrist)'s 2.5 of
+    # 10 episodes is no count, so no interval and no rank, last
+    assert [(r[0], r[1]) for r in table_rows(md, "Table I", RANKED)[1:] if r[4] == "measured"] == [
+        ("1", "Oracle (full views)"), ("2", "BC (active)"), ("2", "Ours (active)"), ("–", "C2F (wrist)")]
+    assert t1[("C2F (wrist)", "measured")][5] == "0.25 (10×1)"
+    c2f = labelled(table_rows(md, "Table I", PARTIAL))[("C2F (front)", "measured")]  # 5 episodes: short, partial
+    assert c2f[4].endswith("(5×1) ‡") and c2f[5].endswith("(1 task) ‡")
+    t2 = labelled(table_rows(md, "Table II", RANKED), method=1)
+    assert t2[("Ours (active)", "measured")][5] == "10.00 [10.00, 10.00] (10×1)"  # no success: every episode is 10
+    ranks = {k[0]: r[0] for k, r in t2.items() if k[1] == "measured"}
+    assert ranks == {"Oracle (full views)": "–", "BC (active)": "–", "C2F (wrist)": "–", "Ours (active)": "1"}
 
 
 @pytest.fixture
@@ -426,12 +456,13 @@ def recorded(tmp_path):
 
 def test_records_give_the_intervals_and_the_looking_table(recorded):
     md = lb.render(recorded, recorded.parent).read_text()
-    t1, t2 = labelled(table_rows(md, "Table I")), labelled(table_rows(md, "Table II"))
-    ours_sr, ours_el = t1[("Ours (active)", "measured")][2], t2[("Ours (active)", "measured")][2]
+    t1 = labelled(table_rows(md, "Table I", RANKED), method=1)
+    t2 = labelled(table_rows(md, "Table II", RANKED), method=1)
+    ours_sr, ours_el = t1[("Ours (active)", "measured")][5], t2[("Ours (active)", "measured")][5]
     assert ours_sr.startswith("0.30 [") and ours_el.startswith("7.60 [")  # EL: (3 * 2 + 7 * 10) / 10
     low, high = interval(ours_el)
     assert 2.0 <= low < 7.6 < high <= 10.0
-    looking = {r[0]: r for r in table_rows(md, "What looking costs")}
+    looking = {r[0]: r for r in table_rows(md, "What looking costs", RANKED)}
     assert looking["Method"][1:] == ["Camera travel (deg / episode)", "Views / episode", "Views per success",
                                      "Target visibility", "Episodes×seeds"]
     # every view is 90 deg of longitude from the last at theta 35 deg (the first from the reset view):
@@ -452,12 +483,13 @@ def test_records_give_the_intervals_and_the_looking_table(recorded):
 
 
 def test_sr_intervals_are_the_same_without_records(recorded):
-    with_records = table_rows(lb.render(recorded, recorded.parent).read_text(), "Table I")
+    with_records = table_rows(lb.render(recorded, recorded.parent).read_text(), "Table I", RANKED)
     for f in (recorded.parent / "episodes").rglob("*.jsonl"):
         f.unlink()
     without = lb.render(recorded, recorded.parent).read_text()
-    assert table_rows(without, "Table I") == with_records  # rebuilt exactly from the count of successes
-    assert labelled(table_rows(without, "Table II"))[("Ours (active)", "measured")][2] == "7.60 (10×1)"
+    assert table_rows(without, "Table I", RANKED) == with_records  # rebuilt exactly from the count of successes
+    assert labelled(table_rows(without, "Table II", RANKED), method=1)[("Ours (active)", "measured")][5] == \
+        "7.60 (10×1)"
     assert not (recorded.parent / "figures" / "looking_quick.png").exists()  # removed: no records any more
 
 
@@ -525,13 +557,14 @@ def test_render_ablation_and_demo_tables_when_those_runs_exist(board):
     demo = table_rows(md, "Demo count")
     assert [r[2] for r in demo[1:]] == ["15", "15", "30", "30"]
     assert demo[2][3] == "0.51"
-    assert "demos 15/30" in md.split("### Demo count", 1)[1]
+    assert "· 15 demos / 30 demos ·" in md.split("### Demo count", 1)[1]
 
 
 def test_render_figures(board):
     lb.render(board, board.parent)
     figures = board.parent / "figures"
-    assert sorted(p.name for p in figures.iterdir()) == ["result_proportion_quick.csv", "result_proportion_quick.png",
+    assert sorted(p.name for p in figures.iterdir()) == ["compute.csv", "compute.png", "result_proportion_quick.csv",
+                                                          "result_proportion_quick.png",
                                                           "viewpoints_quick_press_switch.csv",
                                                           "viewpoints_quick_press_switch.png"]
     assert all(p.read_bytes()[:4] == b"\x89PNG" for p in figures.glob("*.png"))

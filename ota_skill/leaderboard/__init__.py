@@ -59,6 +59,6 @@ from ota_skill.leaderboard.store import read_records, read_results, read_viewpoi
 
 __all__ = ["FIGURE_PREFIXES", "FIGURE_TOLERANCE", "PAPER", "PROFILES", "RESULTS_KEY", "RESULTS_LAYOUTS",
            "RESULTS_SCHEMA", "RESULTS_SCHEMA_VERSION", "RUN_KEY", "SHORT_MARK", "SUBMISSION_MARK", "TABLES",
-           "VIEWPOINTS_SCHEMA", "VIEWPOINTS_UNIQUE", "Column", "LeaderboardError", "check", "main", "read_paper_results",
-           "read_records", "read_results", "read_viewpoints", "render", "result_row", "schema_markdown", "upsert_rows",
-           "upsert_viewpoints", "viewpoint_rows"]
+           "VIEWPOINTS_SCHEMA", "VIEWPOINTS_UNIQUE", "Column", "LeaderboardError", "check", "main",
+           "read_paper_results", "read_records", "read_results", "read_viewpoints", "render", "result_row",
+           "schema_markdown", "upsert_rows", "upsert_viewpoints", "viewpoint_rows"]

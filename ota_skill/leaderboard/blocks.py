@@ -61,11 +61,13 @@ def declared(submissions: Path | None, name: str) -> Declared:
 
 
 def method_camera_set(method: str) -> str:
-    """A project method's camera set: its `baselines/<method>.json` with the `extends` chain followed."""
-    name, seen = method, []
+    """A project method's camera set: its `baselines/<method>.json` with the `extends` chain followed; a variant
+    without a file of its own is derived from `ours` (as `agents.methods.load_method` derives it)."""
+    baselines = resources.files("ota_skill").joinpath("baselines")
+    name, seen = method if baselines.joinpath(f"{method}.json").is_file() else "ours", []
     while name and name not in seen:
         seen.append(name)
-        config = json.loads(resources.files("ota_skill").joinpath("baselines", f"{name}.json").read_text())
+        config = json.loads(baselines.joinpath(f"{name}.json").read_text())
         if "camera_set" in config:
             return config["camera_set"]
         name = config.get("extends")
@@ -136,12 +138,14 @@ def paper_budget() -> str:
             f"per task · {p.episodes} episodes per seed")
 
 
-def block_budget(budgets: list[Budget], profile: str) -> str:
-    """The budget line of a block: each field's words where every row of the block has the same, else `per row`."""
+def block_budget(budgets: list[Budget], profile: str, per_row: str | None = "per row (Budget column)") -> str:
+    """The budget line of a block: each field's words where every row of the block has the same, else
+    `<field> <per_row>` (None: every value, joined by ` / `)."""
     parts = [f"profile `{profile}`"]
     for name in ("updates", "demos", "seeds", "episodes", "device"):
-        values = {getattr(b, name) for b in budgets}
-        parts.append(values.pop() if len(values) == 1 else f"{name} per row (Budget column)")
+        values = sorted({getattr(b, name) for b in budgets})
+        parts.append(values[0] if len(values) == 1 else " / ".join(values) if per_row is None else
+                     f"{name} {per_row}")
     return " · ".join(parts)
 
 

@@ -58,9 +58,10 @@ def settings_line(df: pd.DataFrame) -> str:
 
 
 def _budget(df: pd.DataFrame) -> str:
-    """The budget line of rows that form one block (the ablation and demo tables), with the profile's settings."""
+    """The budget line of the rows of a table without a Budget column (the ablation and demo tables): each field's
+    values, with the profile's settings."""
     ents = entries(df, None, KNOWN_METHODS)
-    return f"{block_budget([e.budget for e in ents], df.profile.iloc[0])}\n\n{settings_line(df)}"
+    return f"{block_budget([e.budget for e in ents], df.profile.iloc[0], None)}\n\n{settings_line(df)}"
 
 
 def table_blocks(df: pd.DataFrame, ents: list[Entry], records: dict[str, list[EpisodeRecord]]) -> Blocks:
