@@ -30,7 +30,7 @@ def test_describe_lists_every_change_against_the_released_config():
     assert cfg.nbp_lr == released.nbp_lr * quick.lr_scale
 
 
-def test_budget_line_says_what_the_profile_changes():
+def test_settings_line_says_what_the_profile_changes():
     df = pd.DataFrame([dict(profile="quick", updates=200, demos=30, seed=0, episodes=10, device="cpu: 2 cores",
                             submission=False)])
-    assert profiles.describe("quick") in tables._budget(df)
+    assert profiles.describe("quick") in tables.settings_line(df)

@@ -18,6 +18,8 @@ FIGURE_TOLERANCE = 5.0
 """RMS difference (grey levels, 0-255; matplotlib's `compare_images`) under which `check` takes a committed PNG
 for its regeneration. The data behind each figure (`figures/*.csv`) is compared exactly; the tolerance leaves
 room for another matplotlib or FreeType drawing the same data a little differently."""
+COMPUTE_DODGE = 1.04
+"""Factor between neighbouring methods' update counts in the compute figure (the data keeps the true counts)."""
 
 
 def _save(fig: Figure, path: Path, data: pd.DataFrame) -> None:
@@ -96,8 +98,9 @@ def looking_figure(df: pd.DataFrame, records: dict[str, list[EpisodeRecord]], pr
 
 
 def compute_figure(points: pd.DataFrame, path: Path) -> None:
-    """Mean SR over tasks against training updates (log scale) per method and profile, with 95% intervals; the
-    paper's value at its updates as a star in the method's colour (`compute.compute_points`)."""
+    """Mean SR over tasks against training updates (log scale) per method and profile, with 95% intervals, each
+    method's points moved by a factor `COMPUTE_DODGE` per method along the axis so that their bars stand side by
+    side; the paper's value at its updates as a star in the method's colour (`compute.compute_points`)."""
     fig = Figure(figsize=(7.5, 4.5))
     ax = fig.add_subplot()
     colours = {m: f"C{i}" for i, m in enumerate(METHODS)}
@@ -106,7 +109,8 @@ def compute_figure(points: pd.DataFrame, path: Path) -> None:
     for (method, profile), g in measured.groupby(["method", "profile"], sort=False):
         g = g.sort_values("updates")
         low, high = (g.sr - g.low).fillna(0).clip(lower=0), (g.high - g.sr).fillna(0).clip(lower=0)
-        ax.errorbar(g.updates, g.sr, yerr=[low, high], color=colours[method], linestyle=styles[profile], marker="o",
+        dodge = COMPUTE_DODGE ** (METHODS.index(method) - (len(METHODS) - 1) / 2)  # side by side at one count
+        ax.errorbar(g.updates * dodge, g.sr, yerr=[low, high], color=colours[method], linestyle=styles[profile], marker="o",
                     markersize=4, capsize=3, label=f"{method_label(method, False)} ({profile})")
     for p in points[points.source == "paper"].itertuples():
         ax.plot([p.updates], [p.sr], marker="*", markersize=11, color=colours[p.method], linestyle="none")

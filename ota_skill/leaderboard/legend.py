@@ -33,17 +33,20 @@ seed's episodes with replacement (so one seed still gets the interval its episod
   above 0.50, "worse" wholly below, else "not told apart".
 - **Rank** (Tables I and II, learned methods only): rows whose intervals of the average overlap (as printed; ends
   that touch overlap), directly or through a chain of overlapping rows, share a rank; ranks count as in sports
-  (1, 1, 3). So a better rank always means an interval wholly above every row of the worse rank, and rows of one rank
-  are not told apart, whatever their means; the cost of the chain is that two rows whose own intervals are apart may
+  (1, 1, 3). So a better rank always means an interval wholly above those of every row of the worse rank, and a shared
+  rank claims no order, whatever the means; the cost of the chain is that two rows whose own intervals are apart may
   share a rank through a third. Rows are sorted by rank, then by mean (an order within a rank that claims nothing).
 
 **Blocks.** Each table splits its rows in up to three blocks, each with its budget line (every field of it holds for
 every row of the block, else it says "per row"):
-- {BLOCK_TITLES[RANKED]}: the project's methods and non-privileged submissions with every task of the table at the
-  profile's protocol (episodes×seeds: {_protocols()}).
-- {BLOCK_TITLES[PRIVILEGED]}: submissions that read the simulator (`privileged: true` in the manifest; its rows' notes
-  say so), whether complete or not: reference points, not learned methods.
-- {BLOCK_TITLES[PARTIAL]}; {SHORT_MARK} marks each such cell and average.
+- "{BLOCK_TITLES[RANKED]}": the project's methods and non-privileged submissions with every task of the
+  table at the profile's protocol (episodes×seeds: {_protocols()}).
+- "{BLOCK_TITLES[PRIVILEGED]}":
+  submissions that read the simulator (`privileged: true` in the manifest; their rows' notes say so), complete or
+  not: reference points, not learned methods.
+- "{BLOCK_TITLES[PARTIAL]}":
+  {SHORT_MARK} marks each such cell and average.
+
 Every row says what it observes (cameras, RGB-D; a submission's declared extras; the simulator's state) and its Budget:
 training updates and demos (a submission's: what its export's `run.json` declares, else not recorded), training seeds
 per task, evaluation episodes per seed, and the device it was evaluated on. "paper" rows: the paper's own numbers
