@@ -110,8 +110,8 @@ def compute_figure(points: pd.DataFrame, path: Path) -> None:
         g = g.sort_values("updates")
         low, high = (g.sr - g.low).fillna(0).clip(lower=0), (g.high - g.sr).fillna(0).clip(lower=0)
         dodge = COMPUTE_DODGE ** (METHODS.index(method) - (len(METHODS) - 1) / 2)  # side by side at one count
-        ax.errorbar(g.updates * dodge, g.sr, yerr=[low, high], color=colours[method], linestyle=styles[profile], marker="o",
-                    markersize=4, capsize=3, label=f"{method_label(method, False)} ({profile})")
+        ax.errorbar(g.updates * dodge, g.sr, yerr=[low, high], color=colours[method], linestyle=styles[profile],
+                    marker="o", markersize=4, capsize=3, label=f"{method_label(method, False)} ({profile})")
     for p in points[points.source == "paper"].itertuples():
         ax.plot([p.updates], [p.sr], marker="*", markersize=11, color=colours[p.method], linestyle="none")
     ax.set_xscale("log")
