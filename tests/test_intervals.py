@@ -1,9 +1,19 @@
-"""Bootstrap intervals on samples whose intervals are known: points, a binomial, stratification, reproducibility."""
+"""Bootstrap intervals on samples whose intervals are known: points, a binomial, stratification, reproducibility;
+the IQM and the probability of improvement on hand-worked cases, and all of them against rliable's answers."""
 
 import numpy as np
 import pytest
 
-from ota_skill.evaluation.intervals import bootstrap_interval, stable_seed
+from ota_skill.evaluation.intervals import (
+    bootstrap_interval,
+    iqm,
+    mean_score,
+    percentile_interval,
+    probability_of_improvement,
+    run_draws,
+    run_scores,
+    stable_seed,
+)
 
 
 def test_identical_outcomes_give_a_point():
@@ -44,3 +54,35 @@ def test_bad_input_is_refused():
         bootstrap_interval([[np.zeros(0)]], "empty")
     with pytest.raises(ValueError, match="confidence"):
         bootstrap_interval([[np.zeros(3)]], "x", confidence=1.0)
+
+
+# ---- rliable's aggregates and comparisons ------------------------------------------------------------
+
+def test_iqm_drops_a_quarter_at_each_end_of_the_pooled_runs():
+    assert iqm([np.arange(8.0)]) == pytest.approx(3.5)  # 0..7: 2, 3, 4, 5 kept
+    assert iqm([np.array([0.0, 1, 2]), np.array([3.0, 4, 5, 6, 7])]) == pytest.approx(3.5)  # tasks pooled
+    assert iqm([np.array([0.0, 10.0, 1.0])]) == pytest.approx(11 / 3)  # int(3 / 4) = 0 dropped: the mean
+    draws = np.array([[0.0, 1, 2, 3], [4.0, 4, 4, 8]])  # a leading axis of draws: one IQM per draw
+    assert iqm([draws]).tolist() == [1.5, 4.0]
+
+
+def test_probability_of_improvement_counts_ties_as_one_half():
+    x, y = [np.array([1.0, 2.0])], [np.array([2.0, 3.0])]
+    assert probability_of_improvement(x, y) == pytest.approx(1 / 8)  # only 2 = 2 of the four pairs, half
+    assert probability_of_improvement(y, x) == pytest.approx(7 / 8)
+    assert probability_of_improvement([np.array([0.3])], [np.array([0.3])]) == 0.5
+    two = probability_of_improvement([np.array([1.0]), np.array([0.0])], [np.array([0.0]), np.array([0.0])])
+    assert two == pytest.approx((1 + 0.5) / 2)  # averaged over tasks
+    with pytest.raises(ValueError, match="same tasks"):
+        probability_of_improvement(x, x + y)
+
+
+def test_one_run_per_task_resamples_its_episodes_and_many_runs_their_seeds():
+    one = run_draws([[np.r_[np.ones(5), np.zeros(5)]]], "one", resamples=2000)
+    assert one[0].shape == (2000, 1)  # 5 of 10 episodes resampled: a binomial's mean 0.5 and std 0.158
+    assert one[0].mean() == pytest.approx(0.5, abs=0.01) and one[0].std() == pytest.approx(0.158, abs=0.01)
+    single = run_draws([[np.array([0.2]), np.array([0.7])]], "runs", resamples=2000)[0]  # one episode per run
+    assert set(np.unique(single)) == {0.2, 0.7}  # the runs drawn with replacement, nothing else
+    assert run_scores([[np.array([1.0, 0.0]), np.array([1.0, 1.0])]])[0].tolist() == [0.5, 1.0]
+    draws = run_draws([[np.zeros(3)], [np.ones(3)]], "mean")
+    assert percentile_interval(mean_score(draws)) == (0.5, 0.5)

@@ -17,6 +17,7 @@ from pathlib import Path
 import pandas as pd
 
 from ota_skill.leaderboard.display import present_runs
+from ota_skill.leaderboard.schema import LeaderboardError
 from ota_skill.names import METHODS
 from ota_skill.training import profiles
 
@@ -54,8 +55,12 @@ def declared(submissions: Path | None, name: str) -> Declared:
     folder = None if submissions is None else submissions / name.removesuffix(HIDDEN_SUFFIX)
     if folder is None or not (folder / "submission.json").is_file():
         return Declared()
-    manifest = json.loads((folder / "submission.json").read_text())
-    run = json.loads((folder / "run.json").read_text()) if (folder / "run.json").is_file() else None
+    try:
+        manifest = json.loads((folder / "submission.json").read_text())
+        run = json.loads((folder / "run.json").read_text()) if (folder / "run.json").is_file() else None
+    except (json.JSONDecodeError, UnicodeDecodeError) as e:
+        raise LeaderboardError(f"{folder}: its submission.json or run.json is not valid JSON ({e}); "
+                               "`python -m ota_skill.submissions validate` names the problem") from None
     return Declared(manifest.get("camera_set", "active"), bool(manifest.get("privileged", False)),
                     tuple(manifest.get("observations", ())), run)
 

@@ -1,5 +1,6 @@
 """Each method's per-task means over seeds, the cells of the task tables: the mean, its bootstrap interval, its
-episode count, whether it falls short of its profile's protocol, and the averages and ranks built on them."""
+episode count, whether it falls short of its profile's protocol, and the averages built on them (the ranks:
+`aggregates.interval_ranks`)."""
 from collections.abc import Iterable
 from dataclasses import dataclass
 
@@ -109,12 +110,6 @@ def complete(cells: dict[str, Cell], tasks: list[str]) -> bool:
 def tasks_text(cells: dict[str, Cell], tasks: list[str]) -> str:
     """`(k tasks)`, marked where the cells are not `complete`."""
     return f"({len(cells)} task{'s' * (len(cells) != 1)}){'' if complete(cells, tasks) else f' {SHORT_MARK}'}"
-
-
-def competition_ranks(averages: list[float | None], higher_is_better: bool, digits: int = 2) -> list[str]:
-    """Competition ranks (1, 2, 2, 4) of the averages as printed; `–` for a row that is not ranked (None)."""
-    shown = [None if a is None else round(a if higher_is_better else -a, digits) for a in averages]
-    return ["–" if a is None else str(1 + sum(b is not None and b > a for b in shown)) for a in shown]
 
 
 def counts(cells: dict[str, Cell], tasks: list[str]) -> str:
