@@ -240,3 +240,17 @@ def test_every_task_of_the_suite_gets_a_column_and_the_paper_average_over_all_ei
     ours = labelled(table_rows(lb.render(results, tmp_path).read_text(), "Table I", RANKED), method=1)
     assert ours[("Ours (active)", "paper")][-2] == "0.76 ± 0.15" and not math.isnan(float(
         ours[("Ours (active)", "measured")][-1].split(" ")[0]))
+
+
+def test_bench_compares_a_run_with_its_row_at_the_most_updates_not_its_checkpoints(tmp_path):
+    from types import SimpleNamespace
+
+    from ota_skill.benchmark.grid import outdated
+    results = tmp_path / "results.csv"
+    lb.upsert_rows(results, [row(updates=200, run_id="checkpoint"), row(updates=800, run_id="final")])
+
+    def run(run_id: str) -> SimpleNamespace:
+        return SimpleNamespace(method="ours", task="press_switch", seed=0, profile="quick", run_id=lambda: run_id,
+                               code_version=lambda: "0123456789ab.ba9876543210")
+    assert outdated(results, [run("final")]) == []
+    assert outdated(results, [run("other")]) == ["ours/press_switch/seed0/quick: config, episodes or task version"]

@@ -105,7 +105,8 @@ def compute_figure(points: pd.DataFrame, path: Path) -> None:
     ax = fig.add_subplot()
     colours = {m: f"C{i}" for i, m in enumerate(METHODS)}
     measured = points[points.source == "measured"]
-    styles = {p: s for p, s in zip([p for p in PROFILES if p in set(measured.profile)], ("-", "--", ":", "-."))}
+    present = [p for p in PROFILES if p in set(measured.profile)]
+    styles = {p: ("-", "--", ":", "-.")[i % 4] for i, p in enumerate(present)}
     for (method, profile), g in measured.groupby(["method", "profile"], sort=False):
         g = g.sort_values("updates")
         low, high = (g.sr - g.low).fillna(0).clip(lower=0), (g.high - g.sr).fillna(0).clip(lower=0)
