@@ -90,6 +90,14 @@ def _paper_average(paper: dict, tasks: list[str]) -> str:
     return f"{sum(paper[t][0] for t in tasks) / len(tasks):.2f} (these {len(tasks)} tasks)"
 
 
+def rank_order(ranks: list[str], means: list[float], higher_is_better: bool) -> list[int]:
+    """Row indices by rank, then by mean (best first), the unranked last; ties keep their order."""
+    def key(i: int) -> tuple:
+        return (ranks[i] == UNRANKED, 0 if ranks[i] == UNRANKED else int(ranks[i]),
+                -means[i] if higher_is_better else means[i])
+    return sorted(range(len(ranks)), key=key)
+
+
 def task_tables(df: pd.DataFrame, ents: list[Entry], blocks: Blocks, metric: str,
                 records: dict[str, list[EpisodeRecord]], scope: str = "") -> tuple[dict[str, BlockTable], dict]:
     """Table I/II layout per block (tasks as columns, On Average, IQM; the ranked block with its Rank first, sorted
@@ -116,9 +124,7 @@ def task_tables(df: pd.DataFrame, ents: list[Entry], blocks: Blocks, metric: str
     out = {}
     for block, rows in items.items():
         ranks = interval_ranks([r[0].mean_interval for r in rows], higher) if block == RANKED else None
-        order = range(len(rows)) if ranks is None else sorted(range(len(rows)), key=lambda i: (
-            ranks[i] == UNRANKED, 0 if ranks[i] == UNRANKED else int(ranks[i]), -rows[i][0].mean if higher else
-            rows[i][0].mean))
+        order = range(len(rows)) if ranks is None else rank_order(ranks, [r[0].mean for r in rows], higher)
         lines = []
         for i in order:
             lead = [] if ranks is None else [ranks[i]]
