@@ -86,3 +86,49 @@ def test_one_run_per_task_resamples_its_episodes_and_many_runs_their_seeds():
     assert run_scores([[np.array([1.0, 0.0]), np.array([1.0, 1.0])]])[0].tolist() == [0.5, 1.0]
     draws = run_draws([[np.zeros(3)], [np.ones(3)]], "mean")
     assert percentile_interval(mean_score(draws)) == (0.5, 0.5)
+
+
+RLIABLE_SCORES = {
+    "a": [[0.1, 0.0, 0.5, 0.2], [0.3, 0.0, 0.4, 0.2], [0.2, 0.1, 0.6, 0.0], [0.0, 0.0, 0.5, 0.3], [0.2, 0.1, 0.3, 0.1]],
+    "b": [[0.4, 0.1, 0.5, 0.3], [0.2, 0.0, 0.7, 0.4], [0.5, 0.2, 0.6, 0.2], [0.3, 0.1, 0.8, 0.5], [0.4, 0.0, 0.5, 0.3]],
+    "c": [[0.9, 0.6, 1.0, 0.7], [0.8, 0.4, 0.9, 0.8], [1.0, 0.5, 0.9, 0.6], [0.7, 0.7, 1.0, 0.9], [0.9, 0.5, 0.8, 0.7]],
+}
+"""A fixed example in rliable's layout: per method, (5 runs x 4 tasks) scores, in tenths as SRs over 10 episodes are."""
+RLIABLE_ANSWERS = {
+    "a": {"mean": (0.205, 0.165, 0.245), "iqm": (0.18, 0.11, 0.23)},
+    "b": {"mean": (0.35, 0.305, 0.395), "iqm": (0.35, 0.29, 0.41)},
+    "c": {"mean": (0.765, 0.725, 0.805), "iqm": (0.79, 0.73, 0.84)},
+    ("a", "b"): (0.19, 0.085, 0.315), ("a", "c"): (0.0, 0.0, 0.0), ("b", "c"): (0.005, 0.0, 0.03),
+}
+"""rliable 1.2.0's answers on `RLIABLE_SCORES` as (point, low, high), computed once in a scratch environment (rliable
+1.2.0, arch 7.2.0, pandas 2.3.3, numpy 1.26.4, scipy 1.17.1; arch 7.2 does not import under the project's pandas 3):
+``np.random.seed(0)``, then ``library.get_interval_estimates(scores, lambda s: np.array([metrics.aggregate_mean(s),
+metrics.aggregate_iqm(s)]), reps=50000)`` for each method and ``get_interval_estimates({"x,y": (scores_x, scores_y)},
+metrics.probability_of_improvement, reps=50000)`` for each pair (95% percentile intervals, its defaults)."""
+
+
+def _runs(method: str) -> list[list[np.ndarray]]:
+    """`RLIABLE_SCORES` of a method as this module takes them: per task, per run, its episodes (one: the score)."""
+    scores = np.array(RLIABLE_SCORES[method])
+    return [[np.array([s]) for s in scores[:, t]] for t in range(scores.shape[1])]
+
+
+@pytest.mark.parametrize("method", ["a", "b", "c"])
+def test_mean_and_iqm_agree_with_rliable(method):
+    runs = _runs(method)
+    draws = run_draws(runs, method)
+    for statistic, function in (("mean", mean_score), ("iqm", iqm)):
+        point, low, high = RLIABLE_ANSWERS[method][statistic]
+        assert float(function(run_scores(runs))) == pytest.approx(point, abs=1e-12)  # the same estimator
+        # the same bootstrap (one episode per run: runs resampled within each task), other random draws: the
+        # ends agree within the Monte Carlo error of 10,000 and 50,000 draws (about 0.003 here)
+        assert percentile_interval(function(draws)) == pytest.approx((low, high), abs=0.01)
+
+
+@pytest.mark.parametrize("x, y", [("a", "b"), ("a", "c"), ("b", "c")])
+def test_probability_of_improvement_agrees_with_rliable(x, y):
+    point, low, high = RLIABLE_ANSWERS[(x, y)]
+    assert float(probability_of_improvement(run_scores(_runs(x)), run_scores(_runs(y)))) == pytest.approx(point,
+                                                                                                          abs=1e-12)
+    draws = probability_of_improvement(run_draws(_runs(x), x), run_draws(_runs(y), y))  # independent draws
+    assert percentile_interval(draws) == pytest.approx((low, high), abs=0.01)
