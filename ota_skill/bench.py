@@ -113,7 +113,7 @@ def main(argv=None) -> int:
         except ValueError as e:
             p.error(str(e))
         done = finished_ids(results)
-        todo = [r for r in runs if r.run_id() not in done]
+        todo = [r for r in runs if not done.issuperset(r.row_ids())]
         missing = missing_demos(todo)
         workers = (os.cpu_count() or 1) if args.executor == "ray" and not args.ray_address else 1
         resuming = sum(resumed_share(r, Path(args.runs)) > 0 for r in todo)

@@ -171,3 +171,22 @@ def test_the_plan_counts_the_demos_to_record_and_each_run_at_its_profiles_measur
     assert missing_demos(runs, tmp_path / "demos") == {"press_switch": 2}  # smoke trains on 2 demos
     est = estimate_seconds(runs, tmp_path / "runs", 2, {"press_switch": 2})
     assert est == pytest.approx((2 * PROFILES["smoke"].seconds_per_run + 2 * DEMO_SECONDS) / 2)
+
+
+def test_a_profile_with_eval_at_keeps_those_checkpoints_and_writes_a_row_at_each(c2f_copy, monkeypatch, capsys):
+    from dataclasses import replace
+
+    from ota_skill.agents.checkpoint import kept_checkpoint, read_checkpoint
+    from ota_skill.training import profiles
+
+    run, run_dir, args = c2f_copy
+    monkeypatch.setitem(profiles.PROFILES, "smoke", replace(profiles.PROFILES["smoke"], eval_at=(3,)))
+    assert bench_main(args) == 0  # the copied run kept no checkpoint at 3 updates: set aside and retrained
+    assert "no checkpoint kept at [3]" in capsys.readouterr().out
+    assert read_checkpoint(run_dir, kept_checkpoint(3))[1]["updates"] == 3
+    rows = read_results(args[args.index("--results") + 1])
+    mine = rows[rows.method == "c2f_front"].sort_values("updates")
+    assert mine.updates.tolist() == [3, 6] and mine.run_id.nunique() == 2
+    assert mine.run_id.iloc[-1] == run.run_id() and mine.run_id.iloc[0] == run.run_id(3)
+    for run_id in mine.run_id:
+        assert episodes.records_path(Path(args[args.index("--results") + 1]), "smoke", run_id).exists()

@@ -23,20 +23,25 @@ CHECKPOINT = "checkpoint.safetensors"
 """File name of the latest checkpoint in a run directory."""
 
 
+def kept_checkpoint(updates: int) -> str:
+    """File name of the checkpoint a run keeps at `updates` (a profile's `eval_at`), beside the latest one."""
+    return f"checkpoint_{updates:06d}.safetensors"
+
+
 def save_checkpoint(run_dir: Path, state: Mapping[str, torch.Tensor], counters: dict,
-                    replay_rng: np.random.Generator) -> None:
+                    replay_rng: np.random.Generator, name: str = CHECKPOINT) -> None:
     """A stack's `state` (its `state_dict`), the torch RNG and (metadata) counters + replay RNG state, in one
-    atomically replaced file."""
+    atomically replaced file (`name`: the latest checkpoint, or a kept one)."""
     tensors = {k: v.detach().contiguous().cpu() for k, v in state.items()}
     tensors["rng.torch"] = torch.get_rng_state()
     meta = {"trainer": json.dumps({**counters, "replay_rng": replay_rng.bit_generator.state})}
-    with atomic_path(run_dir / CHECKPOINT) as tmp:
+    with atomic_path(run_dir / name) as tmp:
         save_file(tensors, str(tmp), metadata=meta)
 
 
-def read_checkpoint(run_dir: Path) -> tuple[dict[str, torch.Tensor], dict]:
-    """Tensors and trainer state of a run's checkpoint."""
-    path = Path(run_dir) / CHECKPOINT
+def read_checkpoint(run_dir: Path, name: str = CHECKPOINT) -> tuple[dict[str, torch.Tensor], dict]:
+    """Tensors and trainer state of a run's checkpoint (the latest, or the kept one `name`)."""
+    path = Path(run_dir) / name
     with safe_open(str(path), framework="pt") as f:
         meta = json.loads(f.metadata()["trainer"])
     return load_file(str(path)), meta

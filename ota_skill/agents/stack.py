@@ -26,7 +26,7 @@ from safetensors.torch import load_file, save_file
 
 from ota_skill.agents import losses
 from ota_skill.agents.base import ActResult, Agent
-from ota_skill.agents.checkpoint import read_checkpoint
+from ota_skill.agents.checkpoint import CHECKPOINT, kept_checkpoint, read_checkpoint
 from ota_skill.agents.discretise import normalise_viewpoint
 from ota_skill.agents.methods import MethodConfig
 from ota_skill.agents.nbp import NBPAgent, NBPConfig
@@ -265,13 +265,14 @@ def default_device() -> str:
     return "cuda" if torch.cuda.is_available() else "cpu"
 
 
-def load_policy(run_dir: str | Path, device: str | None = None) -> TrainedPolicy:
-    """The greedy `TrainedPolicy` of a trained run (its last checkpoint), for the evaluation protocol."""
+def load_policy(run_dir: str | Path, device: str | None = None, updates: int | None = None) -> TrainedPolicy:
+    """The greedy `TrainedPolicy` of a trained run (its last checkpoint, or the one it kept at `updates`), for the
+    evaluation protocol."""
     run_dir = Path(run_dir)
     resolved = json.loads((run_dir / "config.json").read_text())
     stack = Stack(MethodConfig.from_dict(resolved["config"]))
     stack.build(training=False, device=device or default_device())
-    tensors, meta = read_checkpoint(run_dir)
+    tensors, meta = read_checkpoint(run_dir, CHECKPOINT if updates is None else kept_checkpoint(updates))
     stack.load_state_dict({k: v for k, v in tensors.items() if ".online." in k})
     return TrainedPolicy(stack, {k: resolved[k] for k in ("task", "method", "seed", "profile")}
                   | {"updates": meta["updates"], "finished": bool(meta.get("finished"))})

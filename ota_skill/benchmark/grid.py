@@ -27,7 +27,7 @@ from pathlib import Path
 import torch
 
 from ota_skill import __version__, leaderboard, tasks
-from ota_skill.agents.checkpoint import CHECKPOINT, read_checkpoint
+from ota_skill.agents.checkpoint import CHECKPOINT, kept_checkpoint, read_checkpoint
 from ota_skill.agents.stack import load_policy
 from ota_skill.demos.collection import collect
 from ota_skill.demos.storage import DEFAULT_ROOT
@@ -62,12 +62,22 @@ class Run:
     profile: str
     episodes: int
 
-    def run_id(self) -> str:
-        """Hash of everything that determines this run's result: the training run's config, episodes, versions."""
+    def run_id(self, updates: int | None = None) -> str:
+        """Hash of everything that determines this run's result: the training run's config, episodes, versions;
+        with `updates`, of its evaluation at that earlier checkpoint (a profile's `eval_at`)."""
         c = self.config
-        blob = json.dumps([self.method, c["config"], self.task, self.seed, self.profile, self.episodes, __version__,
-                           c["demo_version"], self.code_version()], sort_keys=True, default=str)
+        parts = [self.method, c["config"], self.task, self.seed, self.profile, self.episodes, __version__,
+                 c["demo_version"], self.code_version()]
+        blob = json.dumps(parts if updates is None else [*parts, updates], sort_keys=True, default=str)
         return hashlib.sha256(blob.encode()).hexdigest()[:12]
+
+    def eval_at(self) -> list[int]:
+        """The earlier update counts this run is also evaluated at (its profile's `eval_at` below its updates)."""
+        return sorted(u for u in get_profile(self.profile).eval_at if u < self.config["config"]["updates"])
+
+    def row_ids(self) -> list[str]:
+        """The run ids of this run's rows: one per `eval_at` count, then the end of training's (`run_id()`)."""
+        return [*(self.run_id(u) for u in self.eval_at()), self.run_id()]
 
     @property
     def config(self) -> dict:
@@ -95,16 +105,19 @@ def device_name() -> str:
 
 def set_aside_if_stale(run: Run, run_dir: Path) -> None:
     """Move `run_dir` aside to `<dir>.stale` (replacing an older one) when it holds a training run of another config,
-    task version or code version (the code changed since), with a line that says what differs, so the run trains
-    afresh."""
+    task version or code version (the code changed since), or one past an `eval_at` count without the checkpoint it
+    should have kept there, with a line that says what differs, so the run trains afresh."""
     if not (run_dir / CHECKPOINT).exists():
         return
     saved, current = json.loads((run_dir / "config.json").read_text()), run.config
-    if saved != current:
+    done = read_checkpoint(run_dir)[1]["updates"]
+    unkept = [u for u in run.eval_at() if u <= done and not (run_dir / kept_checkpoint(u)).exists()]
+    if saved != current or unkept:
+        why = differences(saved, current) if saved != current else f"profile (no checkpoint kept at {unkept})"
         stale = run_dir.with_name(run_dir.name + ".stale")
         shutil.rmtree(stale, ignore_errors=True)
         run_dir.rename(stale)
-        print(f"{run_dir}: trained under another {differences(saved, current)}; moved to {stale.name}, retraining")
+        print(f"{run_dir}: trained under another {why}; moved to {stale.name}, retraining")
 
 
 def is_finished(run_dir: Path) -> bool:
@@ -125,23 +138,28 @@ def differences(saved: dict, current: dict) -> str:
 
 def execute(run: Run, runs_root: str, use_wandb: bool = False,
             video: bool = False) -> tuple[list[dict], list[dict], Recorded]:
-    """Train (or resume / reuse) and evaluate one run; returns its results and viewpoint rows and its records."""
+    """Train (or resume / reuse) and evaluate one run, also at its profile's `eval_at` checkpoints (one results row
+    and one set of records each, the end of training last); returns its results and viewpoint rows (of the end of
+    training) and its records."""
     run_dir = run.run_dir(Path(runs_root))
     set_aside_if_stale(run, run_dir)
     if not is_finished(run_dir):
         train(run.task, run.method, run.seed, run.profile, run_dir, resume=True, use_wandb=use_wandb, progress=False)
-    policy = load_policy(run_dir)
-    videos = None
-    if video:
-        from ota_skill.evaluation.videos import video_dir
-        videos = video_dir(runs_root, run.profile, run.task, run.method, run.seed)
-    records = evaluate(policy, run.task, run.seed, run.episodes, video_dir=videos,
-                       num_envs=get_profile(run.profile).num_envs)
     key = dict(method=run.method, task=run.task, seed=run.seed, profile=run.profile)
-    row = leaderboard.result_row(summarise(records), episodes=run.episodes, updates=policy.meta["updates"],
-                                 demos=resolve(run.method, run.profile).demos, device=device_name(),
-                                 run_id=run.run_id(), code_version=run.code_version(), **key)
-    return [row], leaderboard.viewpoint_rows(records, **key), [(records, policy.camera_set)]
+    rows, recorded = [], []
+    for updates in [*run.eval_at(), None]:  # the kept checkpoints, then the end of training
+        policy = load_policy(run_dir, updates=updates)
+        videos = None
+        if video and updates is None:
+            from ota_skill.evaluation.videos import video_dir
+            videos = video_dir(runs_root, run.profile, run.task, run.method, run.seed)
+        records = evaluate(policy, run.task, run.seed, run.episodes, video_dir=videos,
+                           num_envs=get_profile(run.profile).num_envs)
+        rows.append(leaderboard.result_row(summarise(records), episodes=run.episodes, updates=policy.meta["updates"],
+                                           demos=resolve(run.method, run.profile).demos, device=device_name(),
+                                           run_id=run.run_id(updates), code_version=run.code_version(), **key))
+        recorded.append((records, policy.camera_set))
+    return rows, leaderboard.viewpoint_rows(records, **key), recorded
 
 
 def plan(args) -> list[Run]:

@@ -38,6 +38,9 @@ class Profile:
     num_envs: int = 1
     """Envs stepped together in the trainer's online episodes and the evaluation (more than one needs the GPU
     simulation; every profile here keeps 1: the N > 1 paths have not run on a GPU yet)."""
+    eval_at: tuple[int, ...] = ()
+    """Update counts before the last at which a benchmark run is also evaluated, one results row each (its
+    checkpoint kept there as `agents.checkpoint.kept_checkpoint`): how a method grows with compute."""
     seconds_per_run: float = 6 * 3600
     """Grid wall time per benchmark run (train + evaluate one task and method; `bench` multiplies it by the runs
     it plans) (s): quick from press_switch's 8 runs alone, 9.5 min on 2 Ray workers (71 s a run; the other tasks'

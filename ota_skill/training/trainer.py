@@ -40,7 +40,7 @@ import numpy as np
 import torch
 
 from ota_skill import tasks
-from ota_skill.agents.checkpoint import CHECKPOINT, read_checkpoint, save_checkpoint
+from ota_skill.agents.checkpoint import CHECKPOINT, kept_checkpoint, read_checkpoint, save_checkpoint
 from ota_skill.agents.methods import MethodConfig
 from ota_skill.agents.online import OnlineRunner
 from ota_skill.agents.replay import PrioritizedReplayBuffer
@@ -187,11 +187,16 @@ class Trainer:
         self._event("update")
 
     def checkpoint(self, force: bool = False) -> None:
-        """Write the checkpoint every `checkpoint_every` updates, at the last, or when forced."""
+        """Write the checkpoint every `checkpoint_every` updates, at the last, at the profile's `eval_at` counts
+        (also kept as `kept_checkpoint(updates)`), or when forced."""
         c = self.counters
-        if force or c.updates % self.prof.checkpoint_every == 0 or c.updates == self.cfg.updates:
+        keep = c.updates in self.prof.eval_at and c.updates < self.cfg.updates
+        if force or keep or c.updates % self.prof.checkpoint_every == 0 or c.updates == self.cfg.updates:
             c.finished = c.updates == self.cfg.updates
-            save_checkpoint(self.run_dir, self.stack.state_dict(), asdict(c), self.replay_rng)
+            state = self.stack.state_dict()
+            save_checkpoint(self.run_dir, state, asdict(c), self.replay_rng)
+            if keep:
+                save_checkpoint(self.run_dir, state, asdict(c), self.replay_rng, kept_checkpoint(c.updates))
             self._event("checkpoint")
 
     def _event(self, event: str) -> None:
