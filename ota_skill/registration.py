@@ -46,6 +46,12 @@ def _make_vec(env_id: str, **kwargs):
     return make_vec(env_id, **kwargs)
 
 
+def qualified_id(env_id: str) -> str:
+    """An id with the module that registers it, ``ota_skill:OTA-PressSwitch-v1``: what a file that another process
+    makes the env from (a ManiSkill trajectory's json) records, since ``gymnasium.make`` imports that module first."""
+    return env_id if ":" in env_id else f"{__name__.partition('.')[0]}:{env_id}"
+
+
 def is_placeholder(spec: gym.envs.registration.EnvSpec) -> bool:
     """Whether a registry entry is one of ours (not yet replaced by ManiSkill's)."""
     return isinstance(spec.entry_point, partial) and spec.entry_point.func is _make

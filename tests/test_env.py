@@ -109,6 +109,25 @@ def test_state_save_restore_returns_the_same_observation(env):
     assert diff.float().mean() < 1.0
 
 
+def test_set_state_dict_takes_an_unbatched_state_as_maniskill_replay_passes_it(env):
+    """`replay_trajectory --use-env-states` passes each step's state without the batch axis (numpy, from
+    `dict_to_list_of_dicts`), which ManiSkill's scene accepts; so does the env's own part (phase, gripper, steps)."""
+    from mani_skill.utils import common
+
+    env.reset(seed=3)
+    env.step(_view(45, -60))
+    env.step({"pose": torch.cat([env.unwrapped.agent.tcp.pose.raw_pose, torch.zeros(1, 1)], -1)})
+    before = common.to_numpy(env.unwrapped.get_state_dict())
+    unbatched = common.index_dict_array(before, 0, inplace=False)
+    assert unbatched["ota"]["phase"].shape == (1,)
+    env.reset(seed=4)
+    env.unwrapped.set_state_dict(unbatched)
+    after = common.to_numpy(env.unwrapped.get_state_dict())
+    assert env.unwrapped.phase == Phase.OBSERVE and not bool(env.unwrapped.gripper_open[0])
+    for key, value in common.flatten_dict_keys(before).items():
+        assert (abs(common.flatten_dict_keys(after)[key] - value) < 1e-5).all(), key
+
+
 @pytest.mark.parametrize("action, message", [
     ({"view": torch.tensor([[0.0, 0.0]])}, "out of range"),
     ({"view": torch.tensor([[float("nan"), 0.0]])}, "NaN"),

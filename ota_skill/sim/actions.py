@@ -14,6 +14,13 @@ import torch
 
 from .viewpoints import ViewpointGrid
 
+FLAT_ACTION: tuple[str, ...] = ("x", "y", "z", "qw", "qx", "qy", "qz", "gripper_open", "theta", "phi")
+"""Both phases' actions as one flat row of 10 (`ota_skill.evaluation.recording.PhaseActions`, the demo exports, the
+submission adapter): the Dict action space flattened as gymnasium flattens it, its keys sorted (``pose`` then
+``view``), which is the order ManiSkill's ``FlattenActionSpaceWrapper`` (so ``replay_trajectory``) reads a row in."""
+FLAT_POSE, FLAT_VIEW = slice(0, 8), slice(8, 10)
+"""Where the act phase's ``pose`` and the observe phase's ``view`` lie in a `FLAT_ACTION` row."""
+
 
 def parse_action(action, observe: bool, num_envs: int, device, grid: ViewpointGrid, scene_bounds) -> torch.Tensor:
     """The action of the phase the env is in (`observe`, else act) as a validated (num_envs, D) tensor: a dict's

@@ -361,12 +361,14 @@ class ActiveCameraEnv(BaseEnv):
         return state
 
     def set_state_dict(self, state: dict, env_idx: torch.Tensor = None):
-        """Restore a state from :meth:`get_state_dict`; the viewpoint follows the restored mount."""
+        """Restore a state from :meth:`get_state_dict`, with or without the batch axis (as ManiSkill's scene takes
+        it: ``replay_trajectory --use-env-states`` passes one without); the viewpoint follows the restored mount."""
         state = dict(state)
         extra = state.pop("ota", None)
         super().set_state_dict(state, env_idx)
         self.viewpoint = self.grid.spherical(self.camera_mount.pose.p).to(self.device)
         if extra is not None:
+            extra = {k: torch.as_tensor(v).reshape(-1, 1) for k, v in extra.items()}
             self.phase = Phase(int(extra["phase"][0, 0]))
             self.gripper_open = torch.as_tensor(extra["gripper_open"][:, 0] > 0.5, device=self.device)
             self._elapsed_steps = torch.as_tensor(extra["elapsed_steps"][:, 0], device=self.device).to(torch.int32)
