@@ -2,6 +2,9 @@
 
 Prints one line per seed and ``success: k/N``; failing seeds are listed with the reason
 and stored as failures only. Demos are cached by task, seed and task-code version.
+
+``python -m ota_skill.demos export --task T --format {maniskill,lerobot} --out DIR``: the cached demos of a task as
+a ManiSkill trajectory file or a LeRobot dataset (`ota_skill.demos.export`).
 """
 
 from __future__ import annotations
@@ -15,9 +18,19 @@ from ota_skill import tasks
 from .collection import collect
 from .storage import DEFAULT_ROOT
 
+EXPORT = "export"
+"""The subcommand that exports cached demos (`ota_skill.demos.export.cli`)."""
+
 
 def main(argv=None) -> int:
-    p = argparse.ArgumentParser(prog="python -m ota_skill.demos", description=__doc__.splitlines()[0])
+    argv = sys.argv[1:] if argv is None else list(argv)
+    if argv[:1] == [EXPORT]:
+        from .export.cli import main as export_main
+        return export_main(argv[1:])
+    p = argparse.ArgumentParser(prog="python -m ota_skill.demos", description=__doc__.splitlines()[0],
+                                epilog=f"python -m ota_skill.demos {EXPORT} --task T --format {{maniskill,lerobot}} "
+                                       f"--out DIR: the cached demos as a ManiSkill trajectory file or a LeRobot "
+                                       f"dataset (python -m ota_skill.demos {EXPORT} --help)")
     which = p.add_mutually_exclusive_group(required=True)
     which.add_argument("--task", help=f"one of {', '.join(tasks.TASK_IDS)}")
     which.add_argument("--all", action="store_true", help="every task")
