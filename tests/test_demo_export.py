@@ -71,7 +71,7 @@ def _episodes(path: Path) -> list[dict]:
 def test_the_export_is_one_maniskill_file_of_the_cached_demos(trajectory):
     meta = json.loads(trajectory.with_suffix(".json").read_text())
     assert meta["env_info"]["env_id"] == "ota_skill:OTA-PressSwitch-v1"
-    assert meta["env_info"]["env_kwargs"] == {"obs_mode": "rgb+depth"}
+    assert meta["env_info"]["env_kwargs"] == {"obs_mode": "rgb+depth", "reconfiguration_freq": 1}
     assert [e["episode_seed"] for e in meta["episodes"]] == list(range(DEMOS))
     assert all(e["success"] for e in meta["episodes"])
     with h5py.File(trajectory) as f:

@@ -155,6 +155,7 @@ class ActiveCameraEnv(BaseEnv):
     # -- reconfiguration: what every task shares --------------------------------------------
     def _load_agent(self, options: dict):
         super()._load_agent(options, sapien.Pose(p=list(self.ROBOT_BASE)))
+        self._executor = None  # it holds the robot of the scene built before (reconfiguration_freq > 0)
         self.table_scene = TableSceneBuilder(self, robot_init_qpos_noise=self.ROBOT_INIT_QPOS_NOISE)
         self.table_scene.build()
         mount = self.scene.create_actor_builder()

@@ -4,7 +4,8 @@ Each cached successful demo is played again on an env of its own (as it was reco
 `ota_skill.demos.collection`) through `ota_skill.evaluation.recording.RecordOTAEpisode`, from its seed, with its
 keyframe actions: per waypoint one observe step (its demo viewpoint) and one act step (its gripper target). The
 per-seed files are merged with ManiSkill's ``merge_trajectories`` into ``<out>/trajectory.<obs mode>.pd_joint_pos.
-physx_cpu.h5`` + ``.json`` (ManiSkill's naming), one ``traj_<i>`` per demo, in seed order. What ManiSkill's layout
+physx_cpu.h5`` + ``.json`` (ManiSkill's naming), one ``traj_<i>`` per demo, in seed order; the json's env
+rebuilds its scene at every reset (`RECONFIGURATION_FREQ`). What ManiSkill's layout
 holds: per env step t the action row (`ota_skill.sim.actions.FLAT_ACTION`, no NaN: the phase not acting holds its
 values), and at t and t + 1 the env state (``env_states``, the OTA part ``ota`` with it) and the observation in the
 obs mode asked for; success, fail, reward, terminated, truncated per step. What it cannot hold, and the project's
@@ -35,6 +36,11 @@ DEFAULT_OBS_MODE = "rgb+depth"
 """What an export observes by default: the pictures a non-privileged submission sees (`submissions.contract`)."""
 CONTROL_MODE, SIM_BACKEND = "pd_joint_pos", "physx_cpu"
 """The controller the executor drives and the backend the demos were recorded on (the file name says both)."""
+RECONFIGURATION_FREQ = 1
+"""The env the json names rebuilds its scene at every reset: PhysX keeps contact state across resets
+(`ota_skill.demos.collection`), so ``replay_trajectory``, which replays every episode on one env, reached states up
+to 1e-2 off from the third of 10 press_switch demos on (all still succeeding); rebuilt, each episode starts as on
+the fresh env it was recorded on, and all 10 replay bit for bit."""
 
 
 class ExportError(ValueError):
@@ -90,7 +96,7 @@ def _record(task: str, store: DemoStore, seed: int, folder: Path, obs_mode: str)
     from ota_skill.evaluation.recording import record_with_maniskill
 
     demo = store.read(seed)
-    env = tasks.make(task, render_backend="cpu", obs_mode=obs_mode)
+    env = tasks.make(task, render_backend="cpu", obs_mode=obs_mode, reconfiguration_freq=RECONFIGURATION_FREQ)
     rec = record_with_maniskill(env, str(folder), trajectory_name=f"seed_{seed}", save_trajectory=True,
                                 save_video=False, source_type="scripted demo",
                                 source_desc=f"ota_skill.demos scripted demos of {task} (code version "
