@@ -11,6 +11,7 @@
 #   with its CUDA libraries, as PyPI has it; 5.5 min here)
 # Usage: bash scripts/check_lerobot.sh [DATASET_DIR]     (after scripts/setup.sh; needs PyPI)
 set -euo pipefail
+DATASET=${1:+$(cd "$1" && pwd)}   # absolute, before leaving the caller's folder
 cd "$(dirname "$0")/.."
 
 PY=${PYTHON:-python3}
@@ -18,7 +19,6 @@ LEROBOT=${LEROBOT_SPEC:-lerobot==0.4.4}
 WORK=$(mktemp -d "${TMPDIR:-/tmp}/ota_lerobot.XXXXXX")
 trap 'rm -rf "$WORK"' EXIT
 
-DATASET=${1:-}
 if [ -z "$DATASET" ]; then
   OTA_DEMO_DIR="$WORK/demos" $PY -m ota_skill.demos --task press_switch --episodes 2
   OTA_DEMO_DIR="$WORK/demos" $PY -m ota_skill.demos export --task press_switch --format lerobot --out "$WORK/dataset"

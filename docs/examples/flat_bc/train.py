@@ -1,11 +1,11 @@
 """Behaviour cloning on a ManiSkill export of ota-skill demos, written out as a submission folder.
 
-    python docs/examples/flat_bc/train.py TRAJECTORY.h5 SUBMISSION_DIR [--steps 2000] [--name flat_bc]
+    python docs/examples/flat_bc/train.py TRAJECTORY.h5 SUBMISSION_DIR [--steps 500] [--name flat_bc]
 
 It reads the export with ManiSkill's own ``ManiSkillTrajectoryDataset`` (every env step's observation and action
 row), fits `policy.Net` to the rows by mean squared error, and writes ``SUBMISSION_DIR`` with ``policy.py`` (a copy of
 the one beside this file), ``weights.safetensors`` and ``submission.json``; check it with
-``python -m ota_skill.submissions validate SUBMISSION_DIR``. See docs/train-your-own-policy.md.
+``python3 -m ota_skill.submissions validate SUBMISSION_DIR``. See docs/train-your-own-policy.md.
 """
 
 import argparse
@@ -30,7 +30,7 @@ def main(argv=None) -> int:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("trajectory", type=Path, help="the .h5 of python -m ota_skill.demos export --format maniskill")
     p.add_argument("out", type=Path, help="the submission folder to write (must not exist)")
-    p.add_argument("--steps", type=int, default=2000, help="Adam steps (default %(default)s)")
+    p.add_argument("--steps", type=int, default=500, help="Adam steps (default %(default)s)")
     p.add_argument("--batch", type=int, default=64, help="batch size (default %(default)s)")
     p.add_argument("--name", default="flat_bc", help="the submission's name (default %(default)s)")
     p.add_argument("--seed", type=int, default=0, help="torch seed (default %(default)s)")
@@ -68,7 +68,7 @@ def main(argv=None) -> int:
                 "description": f"behaviour cloning on {len(data.episodes)} exported demos of {task}, {args.steps} "
                                f"Adam steps (docs/examples/flat_bc/train.py)"}
     (args.out / "submission.json").write_text(json.dumps(manifest, indent=2) + "\n")
-    print(f"wrote {args.out}; check it with: python -m ota_skill.submissions validate {args.out}")
+    print(f"wrote {args.out}; check it with: python3 -m ota_skill.submissions validate {args.out}")
     return 0
 
 

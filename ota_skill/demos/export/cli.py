@@ -49,7 +49,7 @@ def _export(args) -> int:
         from .maniskill import export_maniskill
         path = export_maniskill(args.task, args.out, args.demo_dir, args.episodes, args.obs_mode, quiet=False)
         print(f"wrote {path} and {path.with_suffix('.json').name} ({time.time() - t0:.0f} s); replay it with: "
-              f"python -m mani_skill.trajectory.replay_trajectory --traj-path '{path}' -o state --save-traj")
+              f"python3 -m mani_skill.trajectory.replay_trajectory --traj-path '{path}' -o state --save-traj")
     else:
         from .lerobot import export_lerobot
         path = export_lerobot(args.task, args.out, args.demo_dir, args.episodes, quiet=False)

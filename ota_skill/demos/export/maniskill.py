@@ -120,8 +120,14 @@ def _keys(d: dict) -> dict:
 def _merge(merged: Path, parts: list[Path]) -> None:
     """ManiSkill's merge of the per-seed files (episode ids 0..n-1 in seed order), ``render_backend`` left out."""
     from mani_skill.trajectory.merge_trajectory import merge_trajectories
+    from mani_skill.utils.logging_utils import logger
 
-    merge_trajectories(str(merged), [str(p) for p in parts])
+    level = logger.level
+    logger.setLevel("WARNING")  # not a line per merged file
+    try:
+        merge_trajectories(str(merged), [str(p) for p in parts])
+    finally:
+        logger.setLevel(level)
     meta_path = merged.with_suffix(".json")
     meta = json.loads(meta_path.read_text())
     meta["env_info"]["env_kwargs"].pop("render_backend", None)
