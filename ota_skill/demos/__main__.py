@@ -2,6 +2,9 @@
 
 Shows a progress bar per task and prints ``success: k/N``; failing seeds are listed with the reason
 and stored as failures only. Demos are cached by task, seed and task-code version.
+
+``python -m ota_skill.demos export --task T --format {maniskill,lerobot} --out DIR``: the cached demos of a task as
+a ManiSkill trajectory file or a LeRobot dataset (`ota_skill.demos.export`).
 """
 
 from __future__ import annotations
@@ -15,10 +18,16 @@ import time
 from ota_skill.names import TASKS
 from ota_skill.utils.cli import prog
 
+EXPORT = "export"
+"""The subcommand that exports cached demos (`ota_skill.demos.export.cli`)."""
+
 
 def parser() -> argparse.ArgumentParser:
     """The command line (light: the simulator loads after parsing)."""
-    p = argparse.ArgumentParser(prog=prog("ota_skill.demos"), description=__doc__.splitlines()[0])
+    p = argparse.ArgumentParser(prog=prog("ota_skill.demos"), description=__doc__.splitlines()[0],
+                                epilog=f"{prog('ota_skill.demos')} {EXPORT} --task T --format {{maniskill,lerobot}} "
+                                       f"--out DIR: the cached demos as a ManiSkill trajectory file or a LeRobot "
+                                       f"dataset ({prog('ota_skill.demos')} {EXPORT} --help)")
     which = p.add_mutually_exclusive_group(required=True)
     which.add_argument("--task", help=f"one of {', '.join(TASKS)}")
     which.add_argument("--all", action="store_true", help="every task")
@@ -43,6 +52,10 @@ class _AboveTheBar(io.TextIOBase):
 
 
 def main(argv=None) -> int:
+    argv = sys.argv[1:] if argv is None else list(argv)
+    if argv[:1] == [EXPORT]:
+        from .export.cli import main as export_main
+        return export_main(argv[1:])
     p = parser()
     args = p.parse_args(argv)
     if args.episodes < 1:

@@ -155,6 +155,7 @@ class ActiveCameraEnv(BaseEnv):
     # -- reconfiguration: what every task shares --------------------------------------------
     def _load_agent(self, options: dict):
         super()._load_agent(options, sapien.Pose(p=list(self.ROBOT_BASE)))
+        self._executor = None  # it holds the robot of the scene built before (reconfiguration_freq > 0)
         self.table_scene = TableSceneBuilder(self, robot_init_qpos_noise=self.ROBOT_INIT_QPOS_NOISE)
         self.table_scene.build()
         mount = self.scene.create_actor_builder()
@@ -361,12 +362,14 @@ class ActiveCameraEnv(BaseEnv):
         return state
 
     def set_state_dict(self, state: dict, env_idx: torch.Tensor = None):
-        """Restore a state from :meth:`get_state_dict`; the viewpoint follows the restored mount."""
+        """Restore a state from :meth:`get_state_dict`, with or without the batch axis (as ManiSkill's scene takes
+        it: ``replay_trajectory --use-env-states`` passes one without); the viewpoint follows the restored mount."""
         state = dict(state)
         extra = state.pop("ota", None)
         super().set_state_dict(state, env_idx)
         self.viewpoint = self.grid.spherical(self.camera_mount.pose.p).to(self.device)
         if extra is not None:
+            extra = {k: torch.as_tensor(v).reshape(-1, 1) for k, v in extra.items()}
             self.phase = Phase(int(extra["phase"][0, 0]))
             self.gripper_open = torch.as_tensor(extra["gripper_open"][:, 0] > 0.5, device=self.device)
             self._elapsed_steps = torch.as_tensor(extra["elapsed_steps"][:, 0], device=self.device).to(torch.int32)
