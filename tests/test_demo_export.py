@@ -24,6 +24,7 @@ from ota_skill.demos.__main__ import main as demos_main
 from ota_skill.demos.export import ExportError, export_maniskill
 from ota_skill.demos.export.features import STATE_NAMES, STATE_WIDTH, state_vector
 from ota_skill.sim.actions import FLAT_ACTION
+from ota_skill.utils.cli import prog
 
 TASK = "press_switch"
 DEMOS = 2
@@ -131,7 +132,7 @@ def test_export_without_cached_demos_says_how_to_record_them(tmp_path, capsys):
 def test_the_demos_help_names_the_export(capsys):
     with pytest.raises(SystemExit):
         demos_main(["--help"])
-    assert "python -m ota_skill.demos export --task T --format {maniskill,lerobot}" in " ".join(
+    assert f"{prog('ota_skill.demos')} export --task T --format {{maniskill,lerobot}}" in " ".join(
         capsys.readouterr().out.split())
 
 
