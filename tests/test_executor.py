@@ -104,3 +104,19 @@ def test_slerp_endpoints_and_midpoint():
     assert torch.allclose(slerp(q0, q1, torch.ones(1)), q1, atol=1e-6)
     mid = slerp(q0, q1, torch.full((1,), 0.5))
     assert math.isclose(rotation_error(q0, mid).item(), math.pi / 4, abs_tol=1e-5)
+
+
+def test_of_the_two_symmetric_grasps_the_one_nearer_in_joints_is_taken(make_env):
+    # open_drawer seed 2: the handle grasp's twin needs the tool turned 0.3 rad more than the target, but the
+    # target needs the wrist turned the long way (a joint moving 3 rad against the twin's 1.9)
+    env = make_env("open_drawer", render_backend="none", obs_mode="state_dict")
+    env.reset(seed=2)
+    u = env.unwrapped
+    kf = u.demo_keyframes()[0]
+    target = Pose.create_from_pq(kf.pose[:, :3], kf.pose[:, 3:7])
+    twin, q0 = flip_about_tool_axis(target), u.agent.robot.get_qpos()
+    tcp = u.agent.tcp.pose.q
+    assert float(rotation_error(tcp, target.q)[0]) < float(rotation_error(tcp, twin.q)[0])
+    (q_target, _), (q_twin, _) = u.executor.solve_ik(target, q0), u.executor.solve_ik(twin, q0)
+    assert (q_twin - q0[:, :7]).abs().max() < (q_target - q0[:, :7]).abs().max()
+    assert torch.allclose(u.executor.choose_grasp(target, q0).q, twin.q)

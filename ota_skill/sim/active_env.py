@@ -49,7 +49,7 @@ from mani_skill.utils.structs.pose import Pose
 
 from ota_skill import metrics
 
-from . import cameras
+from . import cameras, robot
 from .executor import Executor, ExecutorConfig, Status, is_invalid
 from .poses import yaw_quat
 from .robot import PandaOTA
@@ -95,16 +95,38 @@ class ActiveCameraEnv(BaseEnv):
     MAX_STEPS = metrics.MAX_STEPS
     """Act steps per episode (paper: 10; its one home is `ota_skill.metrics.MAX_STEPS`)."""
     ROBOT_BASE = (-0.615, 0.0, 0.0)
-    """Panda base position (m, world); the table top is z = 0."""
+    """ManiSkill's table-top Panda base position (m, world; the table top is z = 0), where ``REST_QPOS`` is
+    written for; a task's robot stands ``ROBOT_ADVANCE`` ahead of it (`robot_base`)."""
+    ROBOT_ADVANCE = 0.0
+    """How far the task's robot base stands ahead of ``ROBOT_BASE``, along +x towards the table centre (m).
+    Each task sets its own: the smallest whole centimetre that brings every demo keyframe of seeds 0-49 within
+    0.68 m of the shoulder (``panda_link2``), 2 cm inside the 0.25-0.70 m band of `ota_skill.tasks.reach.REACH`
+    that RLBench's Panda reaches these tasks in. The scene (table, objects, fixed cameras, viewpoint sphere,
+    ``SCENE_BOUNDS``) stays where it is and the robot steps up to it: what each camera sees stays the task's
+    design. The tasks need 0.11-0.18 m; one shared advance of 0.18 m would bring the others' nearest keyframes
+    closer than they need to come, where the arm folds and the scripted demos fail more often."""
     SCENE_BOUNDS = (-0.5, -0.5, -0.15, 0.5, 0.5, 0.85)
-    """The 1 m^3 workspace around the viewpoint centre (m): NBV's scene grid, and where act targets may lie."""
+    """The 1 m^3 workspace around the viewpoint centre (m): NBV's scene grid, and where act targets may lie.
+    Fixed to the table, as RLBench's (the released code's 1 m cube around ``TABLE_COORD``) is: with the
+    shoulder at x = -0.615 + ``ROBOT_ADVANCE`` it runs from 0.115 - ``ROBOT_ADVANCE`` to 1.115 - ``ROBOT_ADVANCE``
+    m ahead of the shoulder, for the tasks' advances of 0.11-0.18 m from 0.005..1.005 m to -0.065..0.935 m.
+    RLBench's cube runs about 0.02..1.02 m ahead of its shoulder and ARM's -0.03..0.97 m: the near face lies
+    within 1.5-3.5 cm of one or the other, and the far face, past the Panda's 0.855 m reach on every task,
+    at most 8.5 cm short of RLBench's."""
     INTERACTION_THRESHOLD = 0.01
     """An act step interacts when a task body moves or a task joint turns by more than this (m or rad)."""
     REST_QPOS = (0.0, 0.1, 0.0, -1.6, 0.0, 1.7, math.pi / 4, 0.04, 0.04)
-    """Panda joints at reset (rad, m): the open gripper 0.46 m above the table at x = 0, pointing down, so
-    the wrist camera starts out overlooking the workspace (ManiSkill's rest pose holds it at 0.17 m)."""
+    """Panda joints at reset from ``ROBOT_BASE`` (rad, m): the open gripper 0.46 m above the table at x = -0.02,
+    pointing down, so the wrist camera starts out overlooking the workspace (ManiSkill's rest pose holds it at
+    0.17 m). A task's robot, ``ROBOT_ADVANCE`` ahead, rests in `rest_qpos`, which holds the hand at the same
+    world pose."""
+    REST_TURN = 0.0
+    """Joint 1 of the rest pose, added to ``REST_QPOS``'s (rad): the arm turned at the shoulder while joints 2-7
+    hold the hand in place, which swings the elbow to the robot's left (+, +y) or right (-). A task whose tall
+    object stands beside the robot turns the elbow away from it, so that the arm reaching in from the rest
+    pose keeps its elbow out from under the object's top (each task's docstring says why)."""
     ROBOT_INIT_QPOS_NOISE = 0.02
-    """Std of the Gaussian noise added to the arm joints of ``REST_QPOS`` at reset (rad)."""
+    """Std of the Gaussian noise added to the arm joints of the rest pose at reset (rad)."""
 
     def __init__(self, *args, camera_set: str = "active", viewpoint_grid: str | ViewpointGrid = "paper",
                  executor: ExecutorConfig = ExecutorConfig(), strict_execution: bool = False,
@@ -152,9 +174,21 @@ class ActiveCameraEnv(BaseEnv):
         pose = sapien_utils.look_at([0.9, -0.9, 0.9], [0.0, 0.0, 0.15])
         return CameraConfig("render_camera", pose, 512, 512, 1.0, 0.01, 100)
 
+    @property
+    def robot_base(self) -> tuple[float, float, float]:
+        """Where the task's Panda base stands (m, world): ``ROBOT_BASE`` moved ``ROBOT_ADVANCE`` along +x."""
+        x, y, z = self.ROBOT_BASE
+        return (x + self.ROBOT_ADVANCE, y, z)
+
+    @property
+    def rest_qpos(self) -> tuple[float, ...]:
+        """Panda joints at reset from `robot_base`: the hand where ``REST_QPOS`` holds it from ``ROBOT_BASE``,
+        joint 1 turned by ``REST_TURN`` (`ota_skill.sim.robot.rest_qpos`)."""
+        return robot.rest_qpos(self.REST_QPOS, self.ROBOT_ADVANCE, self.REST_TURN)
+
     # -- reconfiguration: what every task shares --------------------------------------------
     def _load_agent(self, options: dict):
-        super()._load_agent(options, sapien.Pose(p=list(self.ROBOT_BASE)))
+        super()._load_agent(options, sapien.Pose(p=list(self.robot_base)))
         self.table_scene = TableSceneBuilder(self, robot_init_qpos_noise=self.ROBOT_INIT_QPOS_NOISE)
         self.table_scene.build()
         mount = self.scene.create_actor_builder()
@@ -180,12 +214,12 @@ class ActiveCameraEnv(BaseEnv):
         with torch.device(self.device):
             b = len(env_idx)
             self.table_scene.table.set_pose(sapien.Pose(p=[-0.12, 0, -0.9196429], q=[0.7071068, 0, 0, 0.7071068]))
-            rest = torch.tensor(self.REST_QPOS)
+            rest = torch.tensor(self.rest_qpos)
             noise = self._batched_episode_rng[env_idx].normal(0, self.ROBOT_INIT_QPOS_NOISE, len(rest))
             qpos = rest + torch.as_tensor(noise, dtype=torch.float32)
             qpos[:, -2:] = rest[-2:]
             self.agent.reset(qpos)
-            self.agent.robot.set_pose(sapien.Pose(p=list(self.ROBOT_BASE)))
+            self.agent.robot.set_pose(sapien.Pose(p=list(self.robot_base)))
             if not hasattr(self, "viewpoint"):
                 self.viewpoint = self.grid.initial(self.num_envs).to(self.device)
                 self.gripper_open = torch.ones(self.num_envs, dtype=torch.bool)

@@ -140,13 +140,15 @@ class Executor:
 
     def choose_grasp(self, target: Pose, q0: torch.Tensor) -> Pose:
         """Of a target and its symmetric twin (turned by pi about the tool axis: the Panda's fingers
-        are symmetric, so both are the same grasp), the one with an IK solution closer to the
-        current tool orientation."""
+        are symmetric, so both are the same grasp), the one whose IK solution lies nearer the current
+        joints q0 (the largest joint change; the one solved where only one is). The tool rotations to
+        the two often differ by a few degrees only, and the nearer one then may need the wrist turned
+        the long way, the arm's elbow swung up and joints at their limits."""
         twin = flip_about_tool_axis(target)
-        _, ok = self.solve_ik(target, q0)
-        _, ok_twin = self.solve_ik(twin, q0)
-        tcp_q = self.env.agent.tcp.pose.q
-        closer = rotation_error(tcp_q, twin.q) < rotation_error(tcp_q, target.q)
+        q_target, ok = self.solve_ik(target, q0)
+        q_twin, ok_twin = self.solve_ik(twin, q0)
+        now = q0[:, :ARM_DOF]
+        closer = (q_twin - now).abs().amax(-1) < (q_target - now).abs().amax(-1)
         use_twin = ok_twin & (~ok | closer)
         return Pose.create_from_pq(target.p, torch.where(use_twin[:, None], twin.q, target.q))
 
@@ -193,7 +195,7 @@ class Executor:
     def plan(self, target: Pose) -> tuple[torch.Tensor, torch.Tensor]:
         """Joint path (N, T, 7) from the current configuration to the target, and IK success (N,).
 
-        Of the target and its symmetric twin the one nearer the current orientation is taken.
+        Of the target and its symmetric twin the one nearer the current joints is taken (`choose_grasp`).
         Sub-targets on the straight line are solved in order, each seeded by the last, so the
         path stays on one branch of the arm's kinematics; where one of them has no solution the
         target is solved directly and the path is a joint-space line.

@@ -74,6 +74,12 @@ YAW_RANGE = (math.pi / 16, math.pi / 4)
 Panda reaches under the roof: the hood's open side faces the robot's midline, turned a little
 away from the robot (turned towards it, the grasp points back at the arm and has no IK
 solution; beyond pi/4 the hood's corner meets the hand's rest pose)."""
+ROBOT_ADVANCE = 0.15
+"""How far the robot base stands ahead of ManiSkill's (m; the rule: ``ActiveCameraEnv.ROBOT_ADVANCE``)."""
+REST_TURN = 0.8
+"""Joint 1 of the rest pose (rad; ``ActiveCameraEnv.REST_TURN``): the elbow swung to the robot's left, away
+from the grill on its right; from a rest pose in the arm's plane the reach in under the hood put the fingers
+into the grill on a few seeds (the task docstrings give the counts)."""
 TABLE_AREA = ((0.0, 0.33, 0.03), (0.12, 0.12, 0.04))
 """The table area beside the grill, (centre, half sizes) (m, grill frame): where meat_off_grill
 succeeds and where meat_on_grill's chicken starts."""

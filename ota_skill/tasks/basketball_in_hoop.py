@@ -32,6 +32,12 @@ checks its sensor every simulation step, so a ball passing through counts; succe
 evaluated after each act step, which is why the net's bottom opening is narrower than the
 ball and keeps it there. No ``NothingGrasped``: RLBench does not require it.
 
+**Robot placement.** The robot base stands ``ROBOT_ADVANCE`` ahead of ManiSkill's table-top
+position, towards the table centre, the rest of the scene (objects, fixed cameras, viewpoint sphere,
+workspace) where it was, and the rest pose re-solved so that the hand rests where it did (the rule:
+``ActiveCameraEnv.ROBOT_ADVANCE``; distances in the card's *Reach* section). The farthest keyframe
+is the release over the ring of a stand at the far end of ``SPAWN_XY``.
+
 **Differences from RLBench.** RLBench's hoop and ball live in its binary scene file; here
 the stand is built from boxes, the ring from ``RING_SEGMENTS`` straight rods and the net from
 as many slats forming a funnel that catches the ball (a real net lets it through: see the
@@ -97,6 +103,8 @@ class BasketballInHoopEnv(ActiveCameraEnv):
     """Ball density (kg/m^3): about 10 g."""
     BALL_OUT = 0.21
     """Ball centre distance in front of the board's centre plane (m)."""
+    ROBOT_ADVANCE = 0.11
+    """How far the robot base stands ahead of ManiSkill's (m; the rule: ``ActiveCameraEnv.ROBOT_ADVANCE``)."""
     SPAWN_XY = ((0.20, -0.10), (0.235, 0.10))
     """(low, high) of the stand position (x, y) (m)."""
     YAW_RANGE = (-math.pi / 4, math.pi / 4)

@@ -2,9 +2,10 @@
 
 Each card (``tasks/<name>.md``) is generated from the task module itself: its docstring (what
 the task is, its RLBench source, occlusion, randomisation, success, how the port differs),
-the class constants with their documented units, the VOR numbers of ``tasks/vor/vor.csv``
-(``python -m ota_skill.vor --all``) when present, and one initial scene (seed 0) rendered from
-front / overhead / wrist / the first demo viewpoint. ``tasks/README.md`` is the gallery.
+the class constants with their documented units, where the robot stands and how far the demo
+keyframes lie from its shoulder (`ota_skill.tasks.reach.survey`), the VOR numbers of
+``tasks/vor/vor.csv`` (``python -m ota_skill.vor --all``) when present, and one initial scene (seed 0)
+rendered from front / overhead / wrist / the first demo viewpoint. ``tasks/README.md`` is the gallery.
 """
 
 from __future__ import annotations
@@ -20,6 +21,7 @@ import pandas as pd
 
 from ota_skill import tasks
 from ota_skill.files import atomic_write
+from ota_skill.tasks import reach
 
 VIEWS = ("front", "overhead", "wrist", "active")
 """Cameras shown on a card; 'active' is placed at the first demo viewpoint."""
@@ -61,13 +63,45 @@ def render_views(task: str, out_dir: Path) -> dict[str, str]:
     return files
 
 
-def card(task: str, images: dict[str, str], vor: pd.DataFrame | None) -> str:
-    """Markdown card of one task."""
+def survey(task: str) -> reach.Survey:
+    """`reach.survey` of a task over `reach.SEEDS`, on an env of its own that renders nothing."""
+    env = tasks.make(task, render_backend="none", obs_mode="state_dict")
+    try:
+        return reach.survey(env)
+    finally:
+        env.close()
+
+
+def reach_lines(task: str, s: reach.Survey) -> list[str]:
+    """The card's section on where the robot stands and how far its demo keyframes lie from the shoulder."""
+    cls = tasks.env_class(task)
+    seeds = f"seeds {reach.SEEDS.start}-{reach.SEEDS.stop - 1}"
+    (low, high), (near, far) = reach.REACH, s.bounds_ahead
+    gap = ("beyond PhysX's contact distance from every object" if s.clearance == float("inf")
+           else f"{100 * s.clearance:.1f} cm from the nearest object")
+    lines = ["## Reach", "", f"The robot base stands at x = {cls.ROBOT_BASE[0] + cls.ROBOT_ADVANCE:.3f} m, "
+             f"`ROBOT_ADVANCE` = {cls.ROBOT_ADVANCE} m ahead of ManiSkill's {cls.ROBOT_BASE[0]} m; the rest pose "
+             f"turns joint 1 by `REST_TURN` = {cls.REST_TURN} rad. Demo keyframes over {seeds}, distance from the "
+             f"shoulder (`{reach.SHOULDER_LINK}`):", "",
+             "| keyframe | min (m) | max (m) |", "|---|---|---|"]
+    lines += [f"| {name} | {lo:.3f} | {hi:.3f} |"
+              for name, lo, hi in zip(s.names, s.distances.min(0).values.tolist(), s.distances.max(0).values.tolist())]
+    lines += [f"| all | {float(s.distances.min()):.3f} | {float(s.distances.max()):.3f} |", "",
+              f"Every keyframe lies within {low}-{high} m of the shoulder (`tests/test_layout.py`). At reset the "
+              f"resting robot stands {gap} over the same seeds. The NBV workspace (`SCENE_BOUNDS`) runs "
+              f"{near:.3f} to {far:.3f} m ahead of the shoulder (RLBench's about 0.02 to 1.02 m, ARM's -0.03 to "
+              f"0.97 m).", ""]
+    return lines
+
+
+def card(task: str, images: dict[str, str], vor: pd.DataFrame | None, where: reach.Survey | None = None) -> str:
+    """Markdown card of one task (`where`: its `survey`, measured here when not given)."""
     cls = tasks.env_class(task)
     doc = inspect.getdoc(inspect.getmodule(cls)) or ""
     title, _, rest = doc.partition("\n")
     lines = [f"# {title}", "", rest.strip(), "", "## Constants", "", "| name | value | meaning |", "|---|---|---|"]
-    lines += [f"| `{n}` | `{v}` | {d.replace('|', '/')} |" for n, v, d in documented_constants(cls)]
+    lines += [f"| `{n}` | `{v}` | {' '.join(d.replace('|', '/').split())} |" for n, v, d in documented_constants(cls)]
+    lines += [""] + reach_lines(task, where if where is not None else survey(task))[:-1]
     lines += ["", "## Viewpoint occlusion rate (normalised by the demo viewpoint)", ""]
     rows = None if vor is None else vor[vor.task == task]
     if rows is None or rows.empty:

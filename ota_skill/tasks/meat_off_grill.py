@@ -25,6 +25,14 @@ is what this task implements.
 table area beside the grill's open side; RLBench's ``success`` proximity sensor) and the
 gripper grasps nothing (``NothingGrasped``).
 
+**Robot placement.** The robot base stands ``ROBOT_ADVANCE`` ahead of ManiSkill's table-top
+position, towards the table centre, the rest of the scene (objects, fixed cameras, viewpoint sphere,
+workspace) where it was, and the rest pose re-solved so that the hand rests where it did (the rule:
+``ActiveCameraEnv.ROBOT_ADVANCE``; distances in the card's *Reach* section). The farthest keyframe
+is the grasp under the hood. The rest pose turns the elbow to the robot's left (``REST_TURN``), away
+from the grill: with the base this near and the elbow left in the arm's plane, the path in under the
+hood swept the fingers into the grill on 3 of 30 demos; turned, all 30 succeed.
+
 **Differences from RLBench.** The grill and the meats are primitives, not RLBench's binary
 scene: the hooded grill of :mod:`ota_skill.tasks._grill`, which the hand enters sideways and
 pitched down (the Panda's wrist limit rules out a low grasp pointing away from it), its yaw
@@ -56,6 +64,10 @@ from ota_skill.tasks import _grill as grill
 class MeatOffGrillEnv(grill.GrillTask):
     """Take the chicken from under the grill's hood onto the table beside it."""
 
+    ROBOT_ADVANCE = grill.ROBOT_ADVANCE
+    """How far the robot base stands ahead of ManiSkill's (m; the rule: ``ActiveCameraEnv.ROBOT_ADVANCE``)."""
+    REST_TURN = grill.REST_TURN
+    """Joint 1 of the rest pose (rad): the elbow swung to the robot's left, away from the grill."""
     SPAWN_XY = grill.SPAWN_XY
     """(low, high) of the grill centre (x, y) (m, world)."""
     YAW_RANGE = grill.YAW_RANGE

@@ -26,6 +26,14 @@ is what this task implements.
 above the grate; RLBench's ``success`` proximity sensor on the grill) and the gripper grasps
 nothing (``NothingGrasped``).
 
+**Robot placement.** The robot base stands ``ROBOT_ADVANCE`` ahead of ManiSkill's table-top
+position, towards the table centre, the rest of the scene (objects, fixed cameras, viewpoint sphere,
+workspace) where it was, and the rest pose re-solved so that the hand rests where it did (the rule:
+``ActiveCameraEnv.ROBOT_ADVANCE``; distances in the card's *Reach* section). The farthest keyframe
+is the place on the grate. The rest pose turns the elbow to the robot's left (``REST_TURN``), away
+from the grill, as in ``meat_off_grill``: with the elbow left in the arm's plane 2 of 30 demos
+failed (the fingers in the grill, or an approach without an IK solution); turned, all 30 succeed.
+
 **Differences from RLBench.** As in ``meat_off_grill``: primitives in place of RLBench's binary
 scene (:mod:`ota_skill.tasks._grill`: a hooded grill the hand enters sideways, pitched down, as
 the Panda's wrist cannot hold a low grasp pointing away from it), a yaw range narrowed from
@@ -60,6 +68,10 @@ from ota_skill.tasks import _grill as grill
 class MeatOnGrillEnv(grill.GrillTask):
     """Put the chicken from the table onto the grate under the grill's hood."""
 
+    ROBOT_ADVANCE = grill.ROBOT_ADVANCE
+    """How far the robot base stands ahead of ManiSkill's (m; the rule: ``ActiveCameraEnv.ROBOT_ADVANCE``)."""
+    REST_TURN = grill.REST_TURN
+    """Joint 1 of the rest pose (rad): the elbow swung to the robot's left, away from the grill."""
     SPAWN_XY = grill.SPAWN_XY
     """(low, high) of the grill centre (x, y) (m, world)."""
     YAW_RANGE = grill.YAW_RANGE

@@ -18,6 +18,14 @@ is what this task implements (``DRAWER = "bottom"``).
 **Success Conditions.** The bottom drawer's prismatic joint has moved more than
 ``OPEN_THRESHOLD`` = 0.15 m from its initial position (RLBench's ``JointCondition``).
 
+**Robot placement.** The robot base stands ``ROBOT_ADVANCE`` ahead of ManiSkill's table-top
+position, towards the table centre, the rest of the scene (objects, fixed cameras, viewpoint sphere,
+workspace) where it was, and the rest pose re-solved so that the hand rests where it did (the rule:
+``ActiveCameraEnv.ROBOT_ADVANCE``; distances in the card's *Reach* section). The farthest keyframe
+is the grasp of a chest at the far end of ``SPAWN_XY``. The rest pose turns the elbow to the robot's
+right (``REST_TURN``): with the base this near, an elbow left in the arm's plane meets the worktop
+on the way to a handle near the base (2 of 30 demos failed so; turned, all 30 succeed).
+
 **Differences from RLBench.** RLBench's cabinet geometry lives in a binary scene file; this
 chest is built from boxes with a vertical bar handle (the Panda closes across it: a
 horizontal bar at this height would put the 0.2 m-wide hand into the table). The drawers face
@@ -61,6 +69,11 @@ class OpenDrawerEnv(ActiveCameraEnv):
     """Radius and half length of the vertical bar handle (m)."""
     DRAWER_TRAVEL = 0.25
     """Prismatic joint range of each drawer (m)."""
+    ROBOT_ADVANCE = 0.14
+    """How far the robot base stands ahead of ManiSkill's (m; the rule: ``ActiveCameraEnv.ROBOT_ADVANCE``)."""
+    REST_TURN = -0.6
+    """Joint 1 of the rest pose (rad; ``ActiveCameraEnv.REST_TURN``): the elbow swung to the robot's right,
+    away from the chest on its left, whose worktop it met reaching for a handle near the base."""
     SPAWN_XY = ((-0.12, 0.55), (-0.02, 0.60))
     """(low, high) of the chest centre (x, y) (m)."""
     YAW_RANGE = (-math.pi / 8, math.pi / 8)

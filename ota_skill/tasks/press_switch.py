@@ -16,6 +16,12 @@ the Panda's reach from the robot side (documented in the task card).
 **Success Conditions.** The lever joint has turned more than ``FLIP_THRESHOLD`` = 1.0 rad from
 its initial angle (RLBench's ``JointCondition(joint, 1.0)``; the joint is revolute here).
 
+**Robot placement.** The robot base stands ``ROBOT_ADVANCE`` ahead of ManiSkill's table-top
+position, towards the table centre, the rest of the scene (objects, fixed cameras, viewpoint sphere,
+workspace) where it was, and the rest pose re-solved so that the hand rests where it did (the rule:
+``ActiveCameraEnv.ROBOT_ADVANCE``; distances in the card's *Reach* section). The farthest keyframe
+is the push of a box at the far end of ``SPAWN_XY``.
+
 **Differences from RLBench.** The switch geometry and joint type are not visible in RLBench's
 Python code; this port uses a revolute lever on a box, resting on its lower stop, and narrows
 the yaw range (above). The lever is pushed with closed fingers, as a person flips a switch.
@@ -52,6 +58,8 @@ class PressSwitchEnv(ActiveCameraEnv):
     """Initial lever angle (rad): tilted towards the robot, resting on its lower stop."""
     FLIP_THRESHOLD = 1.0
     """Success: the lever turned by more than this (rad)."""
+    ROBOT_ADVANCE = 0.11
+    """How far the robot base stands ahead of ManiSkill's (m; the rule: ``ActiveCameraEnv.ROBOT_ADVANCE``)."""
     SPAWN_XY = ((-0.05, -0.15), (0.10, 0.15))
     """(low, high) of the box centre (x, y) (m)."""
     YAW_RANGE = (-math.pi / 4, math.pi / 4)

@@ -21,6 +21,13 @@ the open table, the row and the inside of the low bin.
 frame filling its inside (RLBench's ``success`` proximity sensor in the bin). No
 ``NothingGrasped``: RLBench does not require it.
 
+**Robot placement.** The robot base stands ``ROBOT_ADVANCE`` ahead of ManiSkill's table-top
+position, towards the table centre, the rest of the scene (objects, fixed cameras, viewpoint sphere,
+workspace) where it was, and the rest pose re-solved so that the hand rests where it did (the rule:
+``ActiveCameraEnv.ROBOT_ADVANCE``; distances in the card's *Reach* section). The farthest keyframe
+is the grasp of the rubbish on the far side of the task base; the nearest, the release over a bin
+turned towards the robot.
+
 **Differences from RLBench.** RLBench's objects are meshes in its binary scene file; here the
 rubbish is a cluster of boxes (a core the fingers close on, lumps on the faces they do not
 touch), a tomato is a 6 cm sphere on a small flat base so it does not roll, and the bin an
@@ -76,6 +83,8 @@ class PutRubbishInBinEnv(ActiveCameraEnv):
     """Bin centre in the task base frame (m)."""
     SLOTS = ((-0.12, 0.0), (-0.12, -0.09), (-0.12, 0.09))
     """Home positions (x, y) of the rubbish, tomato 1 and tomato 2 in the task base frame (m)."""
+    ROBOT_ADVANCE = 0.15
+    """How far the robot base stands ahead of ManiSkill's (m; the rule: ``ActiveCameraEnv.ROBOT_ADVANCE``)."""
     SPAWN_XY = ((-0.05, -0.03), (-0.01, 0.03))
     """(low, high) of the task base position (x, y) (m)."""
     YAW_RANGE = (-math.pi, math.pi)

@@ -25,6 +25,12 @@ which is what this task implements (``SHELF = 0``).
 table in the safe's frame in front of the mouth (RLBench's ``success_detector`` proximity
 sensor over the placement area), and the gripper holds nothing (RLBench's ``NothingGrasped``).
 
+**Robot placement.** The robot base stands ``ROBOT_ADVANCE`` ahead of ManiSkill's table-top
+position, towards the table centre, the rest of the scene (objects, fixed cameras, viewpoint sphere,
+workspace) where it was, and the rest pose re-solved so that the hand rests where it did (the rule:
+``ActiveCameraEnv.ROBOT_ADVANCE``; distances in the card's *Reach* section). The farthest keyframe
+is the grasp inside the bottom compartment.
+
 **Differences from RLBench.** RLBench's safe lives in a binary scene file; this one is built
 from boxes, 22 x 24 x 41 cm, without a door. A bundle is 8 x 4 x 3 cm, narrower than a note,
 so that it fits between the Panda's fingers. RLBench samples the yaw over +-pi/2 about a safe
@@ -81,6 +87,8 @@ class TakeMoneyOutSafeEnv(ActiveCameraEnv):
     """Half sizes of a bundle of notes (m): along the shelf depth, across (the grasp axis), height."""
     NOTES_DENSITY = 300.0
     """Density of a bundle (kg/m^3)."""
+    ROBOT_ADVANCE = 0.14
+    """How far the robot base stands ahead of ManiSkill's (m; the rule: ``ActiveCameraEnv.ROBOT_ADVANCE``)."""
     SPAWN_XY = ((0.03, -0.42), (0.09, -0.38))
     """(low, high) of the safe centre (x, y) (m): the roof stays clear of the arm's rest pose at every yaw."""
     MOUTH_YAW = -3 * math.pi / 8

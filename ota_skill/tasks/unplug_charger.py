@@ -27,6 +27,13 @@ outward axis (socket frame -x) it reaches 0.05 m out of the face, where the 0.02
 clear of the recess; the port chose these extents (RLBench's sensor lives in its .ttm). No
 ``NothingGrasped``: RLBench does not require it.
 
+**Robot placement.** The robot base stands ``ROBOT_ADVANCE`` ahead of ManiSkill's table-top
+position, towards the table centre, the rest of the scene (objects, fixed cameras, viewpoint sphere,
+workspace) where it was, and the rest pose re-solved so that the hand rests where it did (the rule:
+``ActiveCameraEnv.ROBOT_ADVANCE``; distances in the card's *Reach* section). The farthest keyframe
+is the grasp of a panel at the far end of ``SPAWN_XY``; this task's panel stands furthest out, so
+its robot stands furthest in.
+
 **Differences from RLBench.** RLBench's socket and charger live in its binary scene file;
 here the panel is built from boxes around a rectangular recess and the charger is a box body
 with one plug block (no prongs), held in the recess by contact alone (0.5 mm clearance). The
@@ -88,6 +95,8 @@ class UnplugChargerEnv(ActiveCameraEnv):
     GRASP_PITCH = math.radians(60.0)
     """The grasp approaches the socket from above and outside, this far below horizontal (rad): a level
     approach needs the Panda's wrist past its limits near zero yaw, a vertical one hits the panel."""
+    ROBOT_ADVANCE = 0.18
+    """How far the robot base stands ahead of ManiSkill's (m; the rule: ``ActiveCameraEnv.ROBOT_ADVANCE``)."""
     SPAWN_XY = ((0.19, -0.12), (0.25, 0.12))
     """(low, high) of the panel centre (x, y) (m)."""
     YAW_RANGE = (-math.pi / 4, math.pi / 4)
