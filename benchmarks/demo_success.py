@@ -34,12 +34,13 @@ def main() -> None:
     p.add_argument("--out", default="benchmarks/results/demo_success.csv")
     args = p.parse_args()
     commit, rows = git_commit(PACKAGE_DIR), []
+    versions = {task: task_version(tasks.env_class(task)) for task in args.tasks}  # of the code loaded now
     for task in args.tasks:
         t0 = time.time()
         ok, failures = collect(task, args.episodes, root=args.root, quiet=True)
         rows.append(dict(task=task, episodes=args.episodes, successes=ok,
                          failed_seeds=" ".join(str(s) for s in sorted(failures)), seconds=round(time.time() - t0, 1),
-                         code_version=task_version(tasks.env_class(task)), git_commit=commit,
+                         code_version=versions[task], git_commit=commit,
                          date=datetime.now(timezone.utc).isoformat(timespec="seconds")))
         print(f"{task}: {ok}/{args.episodes} ({rows[-1]['seconds']:.0f} s)", flush=True)
     out = Path(args.out)
