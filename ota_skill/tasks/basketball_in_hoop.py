@@ -35,8 +35,9 @@ ball and keeps it there. No ``NothingGrasped``: RLBench does not require it.
 **Robot placement.** The robot base stands ``ROBOT_ADVANCE`` ahead of ManiSkill's table-top
 position, towards the table centre, the rest of the scene (objects, fixed cameras, viewpoint sphere,
 workspace) where it was, and the rest pose re-solved so that the hand rests where it did (the rule:
-``ActiveCameraEnv.ROBOT_ADVANCE``; distances in the card's *Reach* section). The farthest keyframe
-is the release over the ring of a stand at the far end of ``SPAWN_XY``.
+``ActiveCameraEnv.ROBOT_ADVANCE``; distances in the card's *Reach* section). The spawn ranges were
+sized with the robot at ManiSkill's base: the rest hand they keep the objects clear of has not
+moved. The farthest keyframe is the release over the ring of a stand at the far end of ``SPAWN_XY``.
 
 **Differences from RLBench.** RLBench's hoop and ball live in its binary scene file; here
 the stand is built from boxes, the ring from ``RING_SEGMENTS`` straight rods and the net from

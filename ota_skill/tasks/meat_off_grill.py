@@ -28,10 +28,12 @@ gripper grasps nothing (``NothingGrasped``).
 **Robot placement.** The robot base stands ``ROBOT_ADVANCE`` ahead of ManiSkill's table-top
 position, towards the table centre, the rest of the scene (objects, fixed cameras, viewpoint sphere,
 workspace) where it was, and the rest pose re-solved so that the hand rests where it did (the rule:
-``ActiveCameraEnv.ROBOT_ADVANCE``; distances in the card's *Reach* section). The farthest keyframe
-is the grasp under the hood. The rest pose turns the elbow to the robot's left (``REST_TURN``), away
-from the grill: with the base this near and the elbow left in the arm's plane, the path in under the
-hood swept the fingers into the grill on 3 of 30 demos; turned, all 30 succeed.
+``ActiveCameraEnv.ROBOT_ADVANCE``; distances in the card's *Reach* section). The spawn ranges were
+sized with the robot at ManiSkill's base: the rest hand they keep the objects clear of has not
+moved. The farthest keyframe is the grasp under the hood. The rest pose turns the elbow to the
+robot's left (``REST_TURN``), away from the grill: with the base this near and the elbow left in the
+arm's plane, the path in under the hood swept the fingers into the grill on 3 of 30 demos; turned,
+all 30 succeed.
 
 **Differences from RLBench.** The grill and the meats are primitives, not RLBench's binary
 scene: the hooded grill of :mod:`ota_skill.tasks._grill`, which the hand enters sideways and

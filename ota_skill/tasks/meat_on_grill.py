@@ -29,10 +29,12 @@ nothing (``NothingGrasped``).
 **Robot placement.** The robot base stands ``ROBOT_ADVANCE`` ahead of ManiSkill's table-top
 position, towards the table centre, the rest of the scene (objects, fixed cameras, viewpoint sphere,
 workspace) where it was, and the rest pose re-solved so that the hand rests where it did (the rule:
-``ActiveCameraEnv.ROBOT_ADVANCE``; distances in the card's *Reach* section). The farthest keyframe
-is the place on the grate. The rest pose turns the elbow to the robot's left (``REST_TURN``), away
-from the grill, as in ``meat_off_grill``: with the elbow left in the arm's plane 2 of 30 demos
-failed (the fingers in the grill, or an approach without an IK solution); turned, all 30 succeed.
+``ActiveCameraEnv.ROBOT_ADVANCE``; distances in the card's *Reach* section). The spawn ranges were
+sized with the robot at ManiSkill's base: the rest hand they keep the objects clear of has not
+moved. The farthest keyframe is the place on the grate. The rest pose turns the elbow to the robot's
+left (``REST_TURN``), away from the grill, as in ``meat_off_grill``: with the elbow left in the
+arm's plane 2 of 30 demos failed (the fingers in the grill, or an approach without an IK solution);
+turned, all 30 succeed.
 
 **Differences from RLBench.** As in ``meat_off_grill``: primitives in place of RLBench's binary
 scene (:mod:`ota_skill.tasks._grill`: a hooded grill the hand enters sideways, pitched down, as

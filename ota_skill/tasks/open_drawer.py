@@ -21,10 +21,12 @@ is what this task implements (``DRAWER = "bottom"``).
 **Robot placement.** The robot base stands ``ROBOT_ADVANCE`` ahead of ManiSkill's table-top
 position, towards the table centre, the rest of the scene (objects, fixed cameras, viewpoint sphere,
 workspace) where it was, and the rest pose re-solved so that the hand rests where it did (the rule:
-``ActiveCameraEnv.ROBOT_ADVANCE``; distances in the card's *Reach* section). The farthest keyframe
-is the grasp of a chest at the far end of ``SPAWN_XY``. The rest pose turns the elbow to the robot's
-right (``REST_TURN``): with the base this near, an elbow left in the arm's plane meets the worktop
-on the way to a handle near the base (2 of 30 demos failed so; turned, all 30 succeed).
+``ActiveCameraEnv.ROBOT_ADVANCE``; distances in the card's *Reach* section). The spawn ranges were
+sized with the robot at ManiSkill's base: the rest hand they keep the objects clear of has not
+moved. The farthest keyframe is the grasp of a chest at the far end of ``SPAWN_XY``. The rest pose
+turns the elbow to the robot's right (``REST_TURN``): with the base this near, an elbow left in the
+arm's plane meets the worktop on the way to a handle near the base (2 of 30 demos failed so; turned,
+all 30 succeed).
 
 **Differences from RLBench.** RLBench's cabinet geometry lives in a binary scene file; this
 chest is built from boxes with a vertical bar handle (the Panda closes across it: a

@@ -19,8 +19,9 @@ its initial angle (RLBench's ``JointCondition(joint, 1.0)``; the joint is revolu
 **Robot placement.** The robot base stands ``ROBOT_ADVANCE`` ahead of ManiSkill's table-top
 position, towards the table centre, the rest of the scene (objects, fixed cameras, viewpoint sphere,
 workspace) where it was, and the rest pose re-solved so that the hand rests where it did (the rule:
-``ActiveCameraEnv.ROBOT_ADVANCE``; distances in the card's *Reach* section). The farthest keyframe
-is the push of a box at the far end of ``SPAWN_XY``.
+``ActiveCameraEnv.ROBOT_ADVANCE``; distances in the card's *Reach* section). The spawn ranges were
+sized with the robot at ManiSkill's base: the rest hand they keep the objects clear of has not
+moved. The farthest keyframe is the push of a box at the far end of ``SPAWN_XY``.
 
 **Differences from RLBench.** The switch geometry and joint type are not visible in RLBench's
 Python code; this port uses a revolute lever on a box, resting on its lower stop, and narrows

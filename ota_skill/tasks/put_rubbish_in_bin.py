@@ -24,9 +24,10 @@ frame filling its inside (RLBench's ``success`` proximity sensor in the bin). No
 **Robot placement.** The robot base stands ``ROBOT_ADVANCE`` ahead of ManiSkill's table-top
 position, towards the table centre, the rest of the scene (objects, fixed cameras, viewpoint sphere,
 workspace) where it was, and the rest pose re-solved so that the hand rests where it did (the rule:
-``ActiveCameraEnv.ROBOT_ADVANCE``; distances in the card's *Reach* section). The farthest keyframe
-is the grasp of the rubbish on the far side of the task base; the nearest, the release over a bin
-turned towards the robot.
+``ActiveCameraEnv.ROBOT_ADVANCE``; distances in the card's *Reach* section). The spawn ranges were
+sized with the robot at ManiSkill's base: the rest hand they keep the objects clear of has not
+moved. The farthest keyframe is the grasp of the rubbish on the far side of the task base; the
+nearest, the release over a bin turned towards the robot.
 
 **Differences from RLBench.** RLBench's objects are meshes in its binary scene file; here the
 rubbish is a cluster of boxes (a core the fingers close on, lumps on the faces they do not

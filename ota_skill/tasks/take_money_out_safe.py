@@ -28,8 +28,9 @@ sensor over the placement area), and the gripper holds nothing (RLBench's ``Noth
 **Robot placement.** The robot base stands ``ROBOT_ADVANCE`` ahead of ManiSkill's table-top
 position, towards the table centre, the rest of the scene (objects, fixed cameras, viewpoint sphere,
 workspace) where it was, and the rest pose re-solved so that the hand rests where it did (the rule:
-``ActiveCameraEnv.ROBOT_ADVANCE``; distances in the card's *Reach* section). The farthest keyframe
-is the grasp inside the bottom compartment.
+``ActiveCameraEnv.ROBOT_ADVANCE``; distances in the card's *Reach* section). The spawn ranges were
+sized with the robot at ManiSkill's base: the rest hand they keep the objects clear of has not
+moved. The farthest keyframe is the grasp inside the bottom compartment.
 
 **Differences from RLBench.** RLBench's safe lives in a binary scene file; this one is built
 from boxes, 22 x 24 x 41 cm, without a door. A bundle is 8 x 4 x 3 cm, narrower than a note,

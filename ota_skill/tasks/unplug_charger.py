@@ -30,9 +30,10 @@ clear of the recess; the port chose these extents (RLBench's sensor lives in its
 **Robot placement.** The robot base stands ``ROBOT_ADVANCE`` ahead of ManiSkill's table-top
 position, towards the table centre, the rest of the scene (objects, fixed cameras, viewpoint sphere,
 workspace) where it was, and the rest pose re-solved so that the hand rests where it did (the rule:
-``ActiveCameraEnv.ROBOT_ADVANCE``; distances in the card's *Reach* section). The farthest keyframe
-is the grasp of a panel at the far end of ``SPAWN_XY``; this task's panel stands furthest out, so
-its robot stands furthest in.
+``ActiveCameraEnv.ROBOT_ADVANCE``; distances in the card's *Reach* section). The spawn ranges were
+sized with the robot at ManiSkill's base: the rest hand they keep the objects clear of has not
+moved. The farthest keyframe is the grasp of a panel at the far end of ``SPAWN_XY``; this task's
+panel stands furthest out, so its robot stands furthest in.
 
 **Differences from RLBench.** RLBench's socket and charger live in its binary scene file;
 here the panel is built from boxes around a rectangular recess and the charger is a box body
