@@ -47,9 +47,12 @@ bundle from just above the table: a level hand cannot go lower without touching 
 bundle, the palm outside the mouth); pull out along the shelf; to the place point, the hand
 just clear of the table; release (the bundle drops ~6 cm). Demo viewpoints are computed per
 waypoint: the ray from the waypoint along the mouth's normal, turned by ``VIEW_SIDE`` towards
-the robot and tilted up by ``VIEW_ELEVATION[name]``, meets the hemisphere. Turn and tilts are
-the lowest-ROI-entropy choice of a coarse sweep (turn -30..30 deg, tilt 30..60 deg, three
-seeds) among the rays whose view still sees the bundle under the roof.
+the robot (negative: away from it) and tilted up by ``VIEW_ELEVATION[name]``, meets the
+hemisphere. Turn and tilts are the lowest-ROI-entropy choice of a coarse sweep (turn -30..30
+deg, tilt 30..60 deg, three seeds) among the rays whose view still sees the bundle under the
+roof. The sweep was re-run when the robot stepped up to the table (``ROBOT_ADVANCE``): the
+arm reaching in now stands between the mouth and a view from the robot's side, and the old
+choice (15 deg towards the robot, tilts 30-60 deg) scored worse than the ``front`` camera.
 """
 
 from __future__ import annotations
@@ -118,10 +121,10 @@ class TakeMoneyOutSafeEnv(ActiveCameraEnv):
     """The pull out of the safe: distance along the mouth axis and lift (m)."""
     PLACE_HEIGHT = 0.08
     """Tool height at the release (m): the hand, 3.2 cm around the tool axis, clears the table; the bundle drops."""
-    VIEW_SIDE = math.radians(15.0)
-    """Turn of the demo view rays from the mouth's normal towards the robot (rad)."""
-    VIEW_ELEVATION = dict(pregrasp=math.radians(30.0), grasp=math.radians(50.0), pull=math.radians(50.0),
-                          place=math.radians(60.0), release=math.radians(60.0))
+    VIEW_SIDE = math.radians(-30.0)
+    """Turn of the demo view rays from the mouth's normal towards the robot (rad; negative: away from it)."""
+    VIEW_ELEVATION = dict(pregrasp=math.radians(30.0), grasp=math.radians(30.0), pull=math.radians(40.0),
+                          place=math.radians(50.0), release=math.radians(50.0))
     """Upward tilt of each waypoint's demo view ray (rad): steeper as the hand goes in and the bundle comes out."""
 
     # -- scene --------------------------------------------------------------------------------
