@@ -12,7 +12,7 @@ import torch
 from ota_skill.agents import augment, rewards
 from ota_skill.agents.qattention import DEMO, TASK_REWARD
 from ota_skill.agents.stack import Stack
-from ota_skill.sim.active_env import ActiveCameraEnv, reset_envs
+from ota_skill.sim import ActiveCameraEnv, reset_envs
 from ota_skill.sim.executor import is_invalid
 from ota_skill.vision.occupancy import OccupancyConfig, roi_entropy
 

@@ -49,23 +49,11 @@ from mani_skill.utils.structs.pose import Pose
 
 from ota_skill import protocol
 
-from . import actions, cameras
+from . import actions, cameras, robot
 from .executor import Executor, ExecutorConfig, Status, is_invalid
 from .poses import yaw_quat
 from .robot import PandaOTA
 from .viewpoints import GRIDS, ViewpointGrid
-
-
-def reset_envs(env, seeds: list[int], env_idx: list[int] | None = None):
-    """`env.reset` (through its wrappers) with one seed per env: an int at num_envs 1 (which also seeds gymnasium's
-    ``np_random``), the list otherwise; with `env_idx` (not all envs) only those, by ManiSkill's partial reset,
-    `seeds` still holding one seed per env. Returns what `env.reset` returns."""
-    base = env.unwrapped
-    if base.num_envs == 1:
-        return env.reset(seed=int(seeds[0]))
-    if env_idx is None or len(env_idx) == base.num_envs:
-        return env.reset(seed=list(seeds))
-    return env.reset(seed=list(seeds), options={"env_idx": torch.tensor(list(env_idx), device=base.device)})
 
 
 class Phase(IntEnum):
@@ -95,16 +83,26 @@ class ActiveCameraEnv(BaseEnv):
     MAX_STEPS = protocol.MAX_STEPS
     """Act steps per episode (paper: 10; its one home is `ota_skill.protocol.MAX_STEPS`)."""
     ROBOT_BASE = (-0.615, 0.0, 0.0)
-    """Panda base position (m, world); the table top is z = 0."""
+    """ManiSkill's table-top Panda base position (m, world; the table top is z = 0), where ``REST_QPOS`` is
+    written for; a task's robot stands ``ROBOT_ADVANCE`` ahead of it (`robot_base`)."""
+    ROBOT_ADVANCE = 0.0
+    """How far the task's robot base stands ahead of ``ROBOT_BASE``, along +x towards the table centre (m): per
+    task, the smallest whole centimetre that brings every demo keyframe of seeds 0-49 within 0.68 m of the
+    shoulder; the scene stays where it is (docs/tasks.md, "Where the robot stands")."""
     SCENE_BOUNDS = (-0.5, -0.5, -0.15, 0.5, 0.5, 0.85)
-    """The 1 m^3 workspace around the viewpoint centre (m): NBV's scene grid, and where act targets may lie."""
+    """The 1 m^3 workspace around the viewpoint centre (m): NBV's scene grid, and where act targets may lie.
+    Fixed to the table as RLBench's is: for the tasks' advances it runs from about 0 to 1 m ahead of the
+    shoulder, as RLBench's and ARM's do (docs/tasks.md, "Where the robot stands")."""
     INTERACTION_THRESHOLD = 0.01
     """An act step interacts when a task body moves or a task joint turns by more than this (m or rad)."""
     REST_QPOS = (0.0, 0.1, 0.0, -1.6, 0.0, 1.7, math.pi / 4, 0.04, 0.04)
-    """Panda joints at reset (rad, m): the open gripper 0.46 m above the table at x = 0, pointing down, so
-    the wrist camera starts out overlooking the workspace (ManiSkill's rest pose holds it at 0.17 m)."""
+    """Panda joints at reset from ``ROBOT_BASE`` (rad, m): the open gripper 0.46 m above the table at x = -0.02,
+    pointing down, the wrist camera overlooking the workspace; a task's robot rests in `rest_qpos`."""
+    REST_TURN = 0.0
+    """Joint 1 of the rest pose, added to ``REST_QPOS``'s (rad), the hand held in place: + swings the elbow to the
+    robot's left, - to its right, away from a tall object beside the robot (docs/tasks.md)."""
     ROBOT_INIT_QPOS_NOISE = 0.02
-    """Std of the Gaussian noise added to the arm joints of ``REST_QPOS`` at reset (rad)."""
+    """Std of the Gaussian noise added to the arm joints of the rest pose at reset (rad)."""
 
     def __init__(self, *args, camera_set: str = "active", viewpoint_grid: str | ViewpointGrid = "paper",
                  executor: ExecutorConfig = ExecutorConfig(), strict_execution: bool = False,
@@ -152,9 +150,21 @@ class ActiveCameraEnv(BaseEnv):
         pose = sapien_utils.look_at([0.9, -0.9, 0.9], [0.0, 0.0, 0.15])
         return CameraConfig("render_camera", pose, 512, 512, 1.0, 0.01, 100)
 
+    @property
+    def robot_base(self) -> tuple[float, float, float]:
+        """Where the task's Panda base stands (m, world): ``ROBOT_BASE`` moved ``ROBOT_ADVANCE`` along +x."""
+        x, y, z = self.ROBOT_BASE
+        return (x + self.ROBOT_ADVANCE, y, z)
+
+    @property
+    def rest_qpos(self) -> tuple[float, ...]:
+        """Panda joints at reset from `robot_base`: the hand where ``REST_QPOS`` holds it from ``ROBOT_BASE``,
+        joint 1 turned by ``REST_TURN`` (`ota_skill.sim.robot.rest_qpos`)."""
+        return robot.rest_qpos(self.REST_QPOS, self.ROBOT_ADVANCE, self.REST_TURN)
+
     # -- reconfiguration: what every task shares --------------------------------------------
     def _load_agent(self, options: dict):
-        super()._load_agent(options, sapien.Pose(p=list(self.ROBOT_BASE)))
+        super()._load_agent(options, sapien.Pose(p=list(self.robot_base)))
         self._executor = None  # it holds the robot of the scene built before (reconfiguration_freq > 0)
         self.table_scene = TableSceneBuilder(self, robot_init_qpos_noise=self.ROBOT_INIT_QPOS_NOISE)
         self.table_scene.build()
@@ -181,12 +191,12 @@ class ActiveCameraEnv(BaseEnv):
         with torch.device(self.device):
             b = len(env_idx)
             self.table_scene.table.set_pose(sapien.Pose(p=[-0.12, 0, -0.9196429], q=[0.7071068, 0, 0, 0.7071068]))
-            rest = torch.tensor(self.REST_QPOS)
+            rest = torch.tensor(self.rest_qpos)
             noise = self._batched_episode_rng[env_idx].normal(0, self.ROBOT_INIT_QPOS_NOISE, len(rest))
             qpos = rest + torch.as_tensor(noise, dtype=torch.float32)
             qpos[:, -2:] = rest[-2:]
             self.agent.reset(qpos)
-            self.agent.robot.set_pose(sapien.Pose(p=list(self.ROBOT_BASE)))
+            self.agent.robot.set_pose(sapien.Pose(p=list(self.robot_base)))
             if not hasattr(self, "viewpoint"):
                 self.viewpoint = self.grid.initial(self.num_envs).to(self.device)
                 self.gripper_open = torch.ones(self.num_envs, dtype=torch.bool)

@@ -25,6 +25,13 @@ which is what this task implements (``SHELF = 0``).
 table in the safe's frame in front of the mouth (RLBench's ``success_detector`` proximity
 sensor over the placement area), and the gripper holds nothing (RLBench's ``NothingGrasped``).
 
+**Robot placement.** The robot base stands ``ROBOT_ADVANCE`` ahead of ManiSkill's table-top
+position, towards the table centre, the rest of the scene (objects, fixed cameras, viewpoint sphere,
+workspace) where it was, and the rest pose re-solved so that the hand rests where it did (the rule:
+``ActiveCameraEnv.ROBOT_ADVANCE``; distances in the card's *Reach* section). The spawn ranges were
+sized with the robot at ManiSkill's base: the rest hand they keep the objects clear of has not
+moved. The farthest keyframe is the grasp inside the bottom compartment.
+
 **Differences from RLBench.** RLBench's safe lives in a binary scene file; this one is built
 from boxes, 22 x 24 x 41 cm, without a door. A bundle is 8 x 4 x 3 cm, narrower than a note,
 so that it fits between the Panda's fingers. RLBench samples the yaw over +-pi/2 about a safe
@@ -40,9 +47,12 @@ bundle from just above the table: a level hand cannot go lower without touching 
 bundle, the palm outside the mouth); pull out along the shelf; to the place point, the hand
 just clear of the table; release (the bundle drops ~6 cm). Demo viewpoints are computed per
 waypoint: the ray from the waypoint along the mouth's normal, turned by ``VIEW_SIDE`` towards
-the robot and tilted up by ``VIEW_ELEVATION[name]``, meets the hemisphere. Turn and tilts are
-the lowest-ROI-entropy choice of a coarse sweep (turn -30..30 deg, tilt 30..60 deg, three
-seeds) among the rays whose view still sees the bundle under the roof.
+the robot (negative: away from it) and tilted up by ``VIEW_ELEVATION[name]``, meets the
+hemisphere. Turn and tilts are the lowest-ROI-entropy choice of a coarse sweep (turn -30..30
+deg, tilt 30..60 deg, three seeds) among the rays whose view still sees the bundle under the
+roof. The sweep was re-run when the robot stepped up to the table (``ROBOT_ADVANCE``): the
+arm reaching in now stands between the mouth and a view from the robot's side, and the old
+choice (15 deg towards the robot, tilts 30-60 deg) scored worse than the ``front`` camera.
 """
 
 from __future__ import annotations
@@ -81,6 +91,8 @@ class TakeMoneyOutSafeEnv(ActiveCameraEnv):
     """Half sizes of a bundle of notes (m): along the shelf depth, across (the grasp axis), height."""
     NOTES_DENSITY = 300.0
     """Density of a bundle (kg/m^3)."""
+    ROBOT_ADVANCE = 0.14
+    """How far the robot base stands ahead of ManiSkill's (m; the rule: ``ActiveCameraEnv.ROBOT_ADVANCE``)."""
     SPAWN_XY = ((0.03, -0.42), (0.09, -0.38))
     """(low, high) of the safe centre (x, y) (m): the roof stays clear of the arm's rest pose at every yaw."""
     MOUTH_YAW = -3 * math.pi / 8
@@ -109,10 +121,10 @@ class TakeMoneyOutSafeEnv(ActiveCameraEnv):
     """The pull out of the safe: distance along the mouth axis and lift (m)."""
     PLACE_HEIGHT = 0.08
     """Tool height at the release (m): the hand, 3.2 cm around the tool axis, clears the table; the bundle drops."""
-    VIEW_SIDE = math.radians(15.0)
-    """Turn of the demo view rays from the mouth's normal towards the robot (rad)."""
-    VIEW_ELEVATION = dict(pregrasp=math.radians(30.0), grasp=math.radians(50.0), pull=math.radians(50.0),
-                          place=math.radians(60.0), release=math.radians(60.0))
+    VIEW_SIDE = math.radians(-30.0)
+    """Turn of the demo view rays from the mouth's normal towards the robot (rad; negative: away from it)."""
+    VIEW_ELEVATION = dict(pregrasp=math.radians(30.0), grasp=math.radians(30.0), pull=math.radians(40.0),
+                          place=math.radians(50.0), release=math.radians(50.0))
     """Upward tilt of each waypoint's demo view ray (rad): steeper as the hand goes in and the bundle comes out."""
 
     # -- scene --------------------------------------------------------------------------------
