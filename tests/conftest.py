@@ -31,6 +31,17 @@ def make_env():
     _ENVS.clear()
 
 
+@pytest.fixture
+def one_seed_quick(monkeypatch):
+    """quick's protocol pinned at 10 episodes x 1 training seed, which the leaderboard tests' rows are written
+    for (a row with fewer seeds than its profile's protocol is partial, not ranked)."""
+    from dataclasses import replace
+
+    from ota_skill.training import profiles
+
+    monkeypatch.setitem(profiles.PROFILES, "quick", replace(profiles.PROFILES["quick"], episodes=10, seeds=1))
+
+
 def pytest_collection_modifyitems(config, items):
     """Skip tests marked ``gpu`` where CUDA is unavailable."""
     if torch.cuda.is_available():

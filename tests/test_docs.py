@@ -5,6 +5,8 @@ import re
 import runpy
 from pathlib import Path
 
+import pytest
+
 REPO = Path(__file__).resolve().parents[1]
 LINKS = runpy.run_path(str(REPO / "scripts" / "check_links.py"))
 README_MAX_LINES = 160
@@ -45,22 +47,31 @@ def test_the_docs_index_lists_every_page():
     assert len(pages) >= 5 and all(f"]({name})" in index for name in pages), pages
 
 
+@pytest.mark.usefixtures("one_seed_quick")
 def test_the_readme_snapshot_ranks_the_complete_rows_of_the_largest_profile(tmp_path):
     import pandas as pd
 
     from ota_skill.leaderboard.readme import snapshot_table
     from ota_skill.names import TASKS
 
-    def rows(method, profile, sr, tasks=TASKS, episodes=10, submission=False, notes=""):
+    def rows(method, profile, sr, tasks=TASKS, episodes=10, submission=False, notes="", updates=400):
         return [dict(method=method, task=t, seed=0, profile=profile, episodes=episodes, sr=sr, submission=submission,
-                     notes=notes) for t in tasks]
+                     notes=notes, updates=None if submission else updates) for t in tasks]
 
     csv = tmp_path / "results.csv"
     pd.DataFrame(rows("ours", "quick", 0.25) + rows("bc_active", "quick", 0.9, TASKS[:7])
                  + rows("oracle", "quick", 0.95, episodes=2) + rows("ours", "smoke", 1.0, episodes=2)
                  + rows("mine", "quick", 0.375, submission=True, notes="privileged: reads the simulator")
-                 + rows("c2f_front", "quick", 0.25)).to_csv(csv, index=False)
+                 + rows("c2f_front", "quick", 0.25) + rows("c2f_front", "quick", 0.0, updates=100)
+                 ).to_csv(csv, index=False)
     lines = snapshot_table(csv).splitlines()
-    assert lines[0] == "| rank | method | SR, mean over the 8 tasks | episodes × seeds per task | profile |"
-    assert lines[2:] == ["| 1 | mine † (privileged) | 0.38 | 10×1 | `quick` |",  # too few tasks or episodes: left out
-                         "| 2 | C2F (front) | 0.25 | 10×1 | `quick` |", "| 2 | Ours (active) | 0.25 | 10×1 | `quick` |"]
+    assert lines[0] == "| rank | method | SR, mean over the 8 tasks | episodes × seeds per task | updates | profile |"
+    # too few tasks or episodes: left out; a method at its most updates
+    assert lines[2:] == ["| 1 | mine † (privileged) | 0.38 | 10×1 | – | `quick` |",
+                         "| 2 | C2F (front) | 0.25 | 10×1 | 400 | `quick` |",
+                         "| 2 | Ours (active) | 0.25 | 10×1 | 400 | `quick` |"]
+    # no row at the protocol anywhere: the largest profile's rows with every task, saying what they fall short of
+    pd.DataFrame(rows("ours", "quick", 0.25, episodes=5) + rows("bc_active", "quick", 0.9, TASKS[:7])).to_csv(
+        csv, index=False)
+    assert snapshot_table(csv).splitlines()[2:] == [
+        "| 1 | Ours (active) | 0.25 | 5×1 (protocol 10×1) | 400 | `quick` |"]

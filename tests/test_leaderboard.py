@@ -323,7 +323,7 @@ def test_paper_data_file_names_a_table_for_every_number_and_each_lies_in_its_ran
 # ---- render ---------------------------------------------------------------------------------------
 
 @pytest.fixture
-def board(tmp_path):
+def board(tmp_path, one_seed_quick):
     """A tiny results.csv + viewpoints.csv: ours (2 seeds, 2 tasks), C2F front, a submission; no records."""
     results = tmp_path / "leaderboard" / "results.csv"
     lb.upsert_rows(results, [
@@ -419,6 +419,7 @@ def test_render_tables(board):
     assert "### Ablation" not in md and "### Demo count" not in md
 
 
+@pytest.mark.usefixtures("one_seed_quick")
 def test_known_intervals_marks_and_ranks(tmp_path):
     results = tmp_path / "results.csv"
     lb.upsert_rows(results, [row(method="ours", sr=0.0, el=10.0), row(method="bc_active", sr=0.1),
@@ -454,6 +455,7 @@ def recorded(tmp_path):
     return results
 
 
+@pytest.mark.usefixtures("one_seed_quick")
 def test_records_give_the_intervals_and_the_looking_table(recorded):
     md = lb.render(recorded, recorded.parent).read_text()
     t1 = labelled(table_rows(md, "Table I", RANKED), method=1)
@@ -482,6 +484,7 @@ def test_records_give_the_intervals_and_the_looking_table(recorded):
     assert len(data[(data.method == "Ours (active)") & (data.quantity == "visibility")]) == 3 * 2 + 7 * 10
 
 
+@pytest.mark.usefixtures("one_seed_quick")
 def test_sr_intervals_are_the_same_without_records(recorded):
     with_records = table_rows(lb.render(recorded, recorded.parent).read_text(), "Table I", RANKED)
     for f in (recorded.parent / "episodes").rglob("*.jsonl"):

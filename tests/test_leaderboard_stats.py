@@ -27,6 +27,8 @@ from tests.test_leaderboard import (
     table_rows,
 )
 
+pytestmark = pytest.mark.usefixtures("one_seed_quick")
+
 
 def outcomes(successes: int, n: int = 10) -> list[EpisodeRecord]:
     """`n` recorded episodes, the first `successes` of them succeeding in 3 steps."""

@@ -175,27 +175,39 @@ def snapshot_table(csv: Path) -> str:
     """The leaderboard's top `SNAPSHOT_ROWS` rows for the README: of the largest profile with a row that covers every
     task at its protocol (`Profile.episodes` per seed, `Profile.seeds` seeds), those rows (methods and submissions)
     by their mean SR over the tasks (each task's seeds averaged first; printed and ranked as LEADERBOARD.md prints its
-    averages), with the profile they are at."""
+    averages), with the updates and the profile they are at. Where no profile has such a row, the largest profile's
+    rows that cover every task with fewer seeds or episodes, their cell saying the protocol they fall short of."""
     df = pd.read_csv(csv)
-    for profile in reversed(list(PROFILES)):
-        protocol, rows = PROFILES[profile], df[df.profile == profile]
-        out = []
-        for (method, sub), g in rows.groupby(["method", "submission"], sort=True):
-            per_task = g.groupby("task").agg(sr=("sr", "mean"), seeds=("seed", "nunique"), episodes=("episodes", "min"))
-            if set(per_task.index) != set(TASKS) or (per_task.seeds < protocol.seeds).any() \
-                    or (per_task.episodes < protocol.episodes).any():
-                continue
-            privileged = g.notes.fillna("").str.contains("privileged").any()
-            out.append({"method": method_label(method, sub) + " (privileged)" * privileged, "sr": per_task.sr.mean(),
-                        "episodes × seeds per task": f"{per_task.episodes.min()}×{per_task.seeds.min()}",
-                        "profile": f"`{profile}`"})
-        if out:
-            top = pd.DataFrame(out).sort_values("sr", ascending=False, kind="stable").head(SNAPSHOT_ROWS)
-            shown = [f"{x:.2f}" for x in top.sr]  # as LEADERBOARD.md prints an average
-            ranks = [1 + sum(float(b) > float(a) for b in shown) for a in shown]
-            top.insert(0, "rank", ranks)
-            return markdown_table(top.assign(sr=shown).rename(columns={"sr": f"SR, mean over the {len(TASKS)} tasks"}))
-    raise ValueError(f"{csv}: no row covers every task at its profile's protocol")
+    for complete in (True, False):
+        for profile in reversed(list(PROFILES)):
+            if out := _snapshot_rows(df[df.profile == profile], profile, complete):
+                top = pd.DataFrame(out).sort_values("sr", ascending=False, kind="stable").head(SNAPSHOT_ROWS)
+                shown = [f"{x:.2f}" for x in top.sr]  # as LEADERBOARD.md prints an average
+                ranks = [1 + sum(float(b) > float(a) for b in shown) for a in shown]
+                top.insert(0, "rank", ranks)
+                return markdown_table(top.assign(sr=shown).rename(
+                    columns={"sr": f"SR, mean over the {len(TASKS)} tasks"}))
+    raise ValueError(f"{csv}: no row covers every task")
+
+
+def _snapshot_rows(rows: pd.DataFrame, profile: str, complete: bool) -> list[dict]:
+    """`snapshot_table`'s rows of one profile: per method or submission that has every task (at the profile's
+    protocol where `complete`), its mean SR over the tasks at its most updates."""
+    protocol, out = PROFILES[profile], []
+    for (method, sub), g in rows.groupby(["method", "submission"], sort=True):
+        g = g[g.updates.fillna(-1) == g.updates.fillna(-1).max()]
+        per_task = g.groupby("task").agg(sr=("sr", "mean"), seeds=("seed", "nunique"), episodes=("episodes", "min"))
+        short = (per_task.seeds < protocol.seeds).any() or (per_task.episodes < protocol.episodes).any()
+        if set(per_task.index) != set(TASKS) or (complete and short):
+            continue
+        privileged = g.notes.fillna("").str.contains("privileged").any()
+        shape = f"{per_task.episodes.min()}×{per_task.seeds.min()}"
+        updates = g.updates.dropna()[lambda u: u > 0]  # a submission records none (or 0)
+        out.append({"method": method_label(method, sub) + " (privileged)" * privileged, "sr": per_task.sr.mean(),
+                    "episodes × seeds per task": shape + f" (protocol {protocol.episodes}×{protocol.seeds})" * short,
+                    "updates": f"{int(updates.max())}" if len(updates) else "–",
+                    "profile": f"`{profile}`"})
+    return out
 
 
 def profiles_table(source: Path) -> str:

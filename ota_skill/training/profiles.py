@@ -2,8 +2,10 @@
 
 A profile overrides scale fields of a method config (`ota_skill.agents.methods.MethodConfig`) and may scale
 its learning rates. `paper` keeps every released setting (40,000 updates, batch 128, width 64, lr 5e-4,
-1-step TD; for a CUDA GPU); `quick` is the CPU profile of the leaderboard (about 2 minutes per task and
-method on 2 cores); `smoke` is seconds of learning, for tests. `describe` writes what a profile changes
+1-step TD; for a CUDA GPU); `quick` is the CPU profile of the leaderboard (about 3 minutes per task and
+method and seed on one core); `standard` is quick's settings trained 5x longer (2000 updates, evaluated at 400,
+1600 and 2000: how a method grows with compute; about 13 CPU-minutes a run); `smoke` is seconds of learning, for
+tests. `describe` writes what a profile changes
 against the released settings, for the leaderboard's budget lines. This module imports nothing heavy, so
 the leaderboard can read it without the simulator.
 """
@@ -42,20 +44,26 @@ class Profile:
     """Update counts before the last at which a benchmark run is also evaluated, one results row each (its
     checkpoint kept there as `agents.checkpoint.kept_checkpoint`): how a method grows with compute."""
     seconds_per_run: float = 6 * 3600
-    """Grid wall time per benchmark run (train + evaluate one task and method; `bench` multiplies it by the runs
-    it plans) (s): quick from press_switch's 8 runs alone, 9.5 min on 2 Ray workers (71 s a run; the other tasks'
-    demos are longer, so rounded up); paper a guess of 6 GPU-hours, never measured."""
+    """Wall time of one benchmark run on one worker (train + evaluate one task, method and seed; `bench`
+    multiplies it by the runs it plans) (s): quick and standard from the per-method phase times of
+    `benchmarks/results/phases.csv`; paper a guess of 6 GPU-hours, never measured."""
 
+
+QUICK = dict(width=8, latent=4, batch_size=8, updates=400, replay_capacity=4096, replay_ratio=80, warmup=16,
+             augment_every_n=3, occupancy_stride=4, occupancy_samples=32, n_step=10, l1_lambda=0.3)
+"""quick's overrides: the net at width 8 / latent 4 / batch 8, which learns the most per CPU-minute of the scales
+measured (docs/results.md, "The quick scale"), for 400 updates, the most that lets the grid (8 methods x 8 tasks
+x 3 seeds) run in two sittings of 2.5 h on 2 cores."""
 
 PROFILES: dict[str, Profile] = {
     "smoke": Profile("smoke", dict(width=8, latent=4, dense_feats=32, batch_size=4, updates=6, replay_capacity=256,
                                    replay_ratio=12, warmup=4, augment_every_n=4, occupancy_stride=8,
                                    occupancy_samples=16),
                      max_demos=2, checkpoint_every=2, log_every=1, episodes=2, seeds=1, seconds_per_run=60),
-    "quick": Profile("quick", dict(width=8, latent=4, batch_size=8, updates=200, replay_capacity=4096,
-                                   replay_ratio=80, warmup=16, augment_every_n=3, occupancy_stride=4,
-                                   occupancy_samples=32, n_step=10, l1_lambda=0.3),
-                     lr_scale=4.0, checkpoint_every=50, log_every=10, episodes=10, seeds=1, seconds_per_run=80),
+    "quick": Profile("quick", QUICK, lr_scale=4.0, checkpoint_every=50, log_every=10, episodes=10, seeds=3,
+                     seconds_per_run=170),
+    "standard": Profile("standard", {**QUICK, "updates": 2000}, lr_scale=4.0, checkpoint_every=200, log_every=20,
+                        episodes=10, seeds=1, eval_at=(400, 1600), seconds_per_run=800),
     "paper": Profile("paper"),
 }
 """Training profiles by name (the CLI's `--profile`), smallest first."""
