@@ -10,7 +10,9 @@ included): `setup` is everything before the first update (envs, demos -> replay)
 (updates and the online episodes between them), `evaluation` building the evaluation env and its episodes. One env
 is made (and closed) before the first run, so that no run pays for creating the process's render system (as in a
 grid, whose workers each make it once). The yardstick is `other_share`: the share of the run's CPU seconds that is
-not the update loop (the learning-per-CPU-second issue's target: under 0.25). CPU seconds are what a shared machine
+not the update loop (the learning-per-CPU-second issue's target: under 0.25); `views_rendered_mb` is what the run
+added to the demos' fixed-camera view cache (0: every view it trained on was cached, as for all but a grid's first
+run of a task and camera). CPU seconds are what a shared machine
 disturbs least; wall seconds are only comparable between runs on an idle machine. One row per run is appended to
 `--out` (atomically rewritten) as soon as it finishes, with the code's commit.
 """
@@ -50,9 +52,15 @@ class Clock:
         return out
 
 
+def view_cache_bytes(task: str, demo_dir: str) -> int:
+    """Bytes of the fixed-camera renders of `task`'s demos cached under `demo_dir` (`demos.views`)."""
+    return sum(f.stat().st_size for f in Path(demo_dir, task).glob("*/views/*/*.h5"))
+
+
 def timed_run(task: str, method: str, profile: str, seed: int, demo_dir: str) -> dict:
-    """Train and evaluate one run; its phase times (s) and success rate."""
+    """Train and evaluate one run; its phase times (s), success rate and how much it added to the view cache."""
     updates: list[tuple[float, float]] = []
+    cached = view_cache_bytes(task, demo_dir)
 
     def on_event(event: str, counters: dict) -> None:
         if event == "update":
@@ -77,7 +85,8 @@ def timed_run(task: str, method: str, profile: str, seed: int, demo_dir: str) ->
             "setup_wall_s": setup[0], "updates_wall_s": loop[0], "evaluation_wall_s": evaluation[0],
             "setup_cpu_s": setup[1], "updates_cpu_s": loop[1], "evaluation_cpu_s": evaluation[1],
             "other_share": (total_cpu - loop[1]) / total_cpu,
-            "success_rate": sum(r.success for r in records) / len(records)}
+            "success_rate": sum(r.success for r in records) / len(records),
+            "views_rendered_mb": (view_cache_bytes(task, demo_dir) - cached) / 2**20}
 
 
 def git_commit() -> str:

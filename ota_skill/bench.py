@@ -39,8 +39,8 @@ def parser() -> argparse.ArgumentParser:
     p.add_argument("--seeds", type=int, help="training seeds per (method, task) (default: the profile's, "
                    f"{ {p: q.seeds for p, q in PROFILES.items()} })")
     p.add_argument("--profile", choices=PROFILES, default="quick",
-                   help="training scale: smoke (tests), quick (the CPU leaderboard), paper (the released settings, "
-                        "for GPUs); default %(default)s")
+                   help="training scale: smoke (tests), quick (the CPU leaderboard), standard (quick's settings "
+                        "for 5x the updates), paper (the released settings, for GPUs); default %(default)s")
     p.add_argument("--episodes", type=int, help="evaluation episodes per seed (default: the profile's, "
                    f"{ {p: q.episodes for p, q in PROFILES.items()} })")
     p.add_argument("--executor", choices=("local", "ray"), default="local",

@@ -177,7 +177,8 @@ def plan(args) -> list[Run]:
 
 DEMO_SECONDS = 5.0
 """Seconds to record one scripted demo on one core (an env of its own per seed, `demos.collection`): 240 demos of
-the 8 tasks took 15.3 min as two processes sharing the cores with a training run; rounded down for an idle core."""
+the 8 tasks took 10.2 min as two processes of four tasks on the 2 cores (2.5-7.2 s a demo per task, 5.0 on
+average)."""
 
 
 def missing_demos(runs: list[Run], root=DEFAULT_ROOT) -> dict[str, int]:

@@ -126,6 +126,39 @@ def updates_table(folder: Path) -> str:
     return markdown_table(df)
 
 
+SCALES = {"": "width 8 / latent 4 / batch 8", "-width16-latent8": "width 16 / latent 8 / batch 8",
+          "-batch_size16": "width 8 / latent 4 / batch 16"}
+"""A scale-sweep curve's ``--set`` changes (`benchmarks/scale_sweep.sh`) -> the net and batch it trains."""
+
+
+def scale_table(folder: Path) -> str:
+    """SR and NBP accuracy against training CPU-minutes per scale, from the scale sweep's curves in `folder`
+    (`benchmarks/scale_sweep.sh`): per scale and check, its updates, the mean training CPU-minutes of its runs, the
+    SR of each task (mean over the seeds), their mean, and the NBP position within one voxel of the held-out
+    keyframes (mean over every run)."""
+    rows = []
+    for path in sorted(folder.glob("*.curve.json")):
+        if not (m := CURVE_NAME.match(path.name)) or m["sets"] not in SCALES:
+            raise ValueError(f"{path}: not a scale-sweep curve (<task>__ours__quick-<updates>[-<scale>][-seed<k>])")
+        for check, c in enumerate(json.loads(path.read_text()), 1):
+            rows.append({"scale": SCALES[m["sets"]], "check": check, "updates": c["updates"], "task": m["task"],
+                         "seed": int(m["seed"] or 0), "cpu_min": c["train_cpu_s"] / 60, "sr": c["eval/sr"],
+                         "nbp": c["nbp/voxel_within_1"]})
+    df = pd.DataFrame(rows)
+    df = df.sort_values("scale", key=lambda s: s.map(list(SCALES.values()).index), kind="stable")
+    g = df.groupby(["scale", "check"], sort=False)
+    out = g.agg(updates=("updates", "first"), cpu=("cpu_min", "mean"), nbp=("nbp", "mean"), runs=("seed", "size"))
+    sr = df.pivot_table(index=["scale", "check"], columns="task", values="sr", aggfunc="mean", sort=False)
+    out = out.join(sr.add_prefix("SR ")).assign(**{"SR mean": sr.mean(axis=1)}).reset_index()
+    out = out.rename(columns={"cpu": "training CPU-min", "nbp": "NBP within one voxel"})
+    cols = ["scale", "updates", "training CPU-min", *[c for c in out.columns if c.startswith("SR ")],
+            "NBP within one voxel", "runs"]
+    out = out[cols]
+    for c in cols[2:-1]:
+        out[c] = [_round(x, 2) for x in out[c]]
+    return markdown_table(out)
+
+
 def seeds_table(folder: Path) -> str:
     """SR at the last check per training seed of each (task, method, variant) in `folder`
     (`benchmarks/learning_curve.py --seed K [--set ...]`), with the means over seeds of SR, EF and NBP position
@@ -230,6 +263,7 @@ README_TABLES: dict[str, tuple[str, Callable[[Path], str]]] = {
     "measurements": ("benchmarks/results/measurements.csv", measurements_table),
     "updates": ("benchmarks/results/curves", updates_table),
     "seeds": ("benchmarks/results/seeds", seeds_table),
+    "scale": ("benchmarks/results/scale", scale_table),
     "seed_grid": ("benchmarks/results/four_seeds.csv", seed_grid_table),
     "snapshot": ("leaderboard/results.csv", snapshot_table),
     "profiles": ("ota_skill/training/profiles.py", profiles_table),

@@ -23,8 +23,8 @@ checkpoint are dropped. `agents.stack.load_policy(run_dir)` gives the evaluation
 this module.
 
 Profiles (`training.profiles`) override the scale fields of a method config and may scale its learning
-rates: `paper` (the released settings; for a CUDA GPU), `quick` (the CPU default, about 2 minutes for one
-task and method) and `smoke` (seconds of learning, for tests).
+rates: `paper` (the released settings; for a CUDA GPU), `quick` (the CPU default, about 3 minutes for one
+task, method and seed), `standard` (quick's settings, 5x the updates) and `smoke` (seconds of learning, for tests).
 """
 
 from __future__ import annotations
