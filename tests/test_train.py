@@ -238,3 +238,15 @@ def test_checkpoint_holds_no_pickled_code(tmp_path):
     assert (run_dir / CHECKPOINT).read_bytes()[:8] != b"\x80\x04\x95"   # not a pickle
     tensors, _ = read_checkpoint(run_dir)
     assert all(isinstance(v, torch.Tensor) for v in tensors.values())
+
+
+def test_a_fixed_camera_run_learns_the_same_from_cached_and_rendered_demo_views(tmp_path):
+    """The demos' fixed-camera pictures are rendered once and cached (`demos.views`): a run that reads them from the
+    cache ends with the checkpoint, bit for bit, of the run that rendered them."""
+    root = tmp_path / "demos"
+    rendered = train(TASK, "c2f_front", 0, "smoke", tmp_path / "rendered", progress=False, demo_root=root)
+    assert list(root.glob(f"{TASK}/*/views/front/seed_*.h5"))      # the first run cached what it rendered
+    cached = train(TASK, "c2f_front", 0, "smoke", tmp_path / "cached", progress=False, demo_root=root)
+    (a, meta_a), (b, meta_b) = read_checkpoint(rendered), read_checkpoint(cached)
+    assert a.keys() == b.keys() and all(torch.equal(a[k], b[k]) for k in a)
+    assert {k: v for k, v in meta_a.items() if k != "wall_s"} == {k: v for k, v in meta_b.items() if k != "wall_s"}
