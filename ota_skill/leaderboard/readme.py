@@ -159,6 +159,23 @@ def scale_table(folder: Path) -> str:
     return markdown_table(out)
 
 
+def phases_table(csv: Path) -> str:
+    """Where a benchmark run's CPU goes, per method and task (`benchmarks/bench_phases.py`): setup, the update loop
+    and the evaluation, CPU seconds; the share that is not the update loop; and whether the run rendered the demos'
+    fixed-camera views (the first run of a task and camera does) or read them from the cache."""
+    df = pd.read_csv(csv)
+    out = pd.DataFrame({"code": df.git_commit, "method": [paper_name.get(m, m) for m in df.method], "task": df.task,
+                        "updates": df.updates,
+                        "setup CPU-s": df.setup_cpu_s, "updates CPU-s": df.updates_cpu_s,
+                        "evaluation CPU-s": df.evaluation_cpu_s, "not updates": df.other_share,
+                        "demo views": ["not recorded" if pd.isna(mb) else "rendered" if mb > 0 else "cached"
+                                       for mb in df.views_rendered_mb]})
+    for c in ("setup CPU-s", "updates CPU-s", "evaluation CPU-s"):
+        out[c] = [_round(x, 1) for x in out[c]]
+    out["not updates"] = [_round(x, 2) for x in out["not updates"]]
+    return markdown_table(out)
+
+
 def seeds_table(folder: Path) -> str:
     """SR at the last check per training seed of each (task, method, variant) in `folder`
     (`benchmarks/learning_curve.py --seed K [--set ...]`), with the means over seeds of SR, EF and NBP position
@@ -264,6 +281,7 @@ README_TABLES: dict[str, tuple[str, Callable[[Path], str]]] = {
     "updates": ("benchmarks/results/curves", updates_table),
     "seeds": ("benchmarks/results/seeds", seeds_table),
     "scale": ("benchmarks/results/scale", scale_table),
+    "phases": ("benchmarks/results/phases.csv", phases_table),
     "seed_grid": ("benchmarks/results/four_seeds.csv", seed_grid_table),
     "snapshot": ("leaderboard/results.csv", snapshot_table),
     "profiles": ("ota_skill/training/profiles.py", profiles_table),
