@@ -126,8 +126,8 @@ def updates_table(folder: Path) -> str:
     return markdown_table(df)
 
 
-SCALES = {"": "width 8 / latent 4 / batch 8", "-width16-latent8": "width 16 / latent 8 / batch 8",
-          "-batch_size16": "width 8 / latent 4 / batch 16"}
+SCALES = {"-width8-latent4": "width 8 / latent 4 / batch 8", "-width16-latent8": "width 16 / latent 8 / batch 8",
+          "-width8-latent4-batch_size16": "width 8 / latent 4 / batch 16"}
 """A scale-sweep curve's ``--set`` changes (`benchmarks/scale_sweep.sh`) -> the net and batch it trains."""
 
 

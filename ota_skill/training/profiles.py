@@ -3,8 +3,8 @@
 A profile overrides scale fields of a method config (`ota_skill.agents.methods.MethodConfig`) and may scale
 its learning rates. `paper` keeps every released setting (40,000 updates, batch 128, width 64, lr 5e-4,
 1-step TD; for a CUDA GPU); `quick` is the CPU profile of the leaderboard (about 3 minutes per task and
-method and seed on one core); `standard` is quick's settings trained 6x longer (2400 updates, evaluated at 400,
-1600 and 2400: how a method grows with compute; about 12 CPU-minutes a run); `smoke` is seconds of learning, for
+method and seed on one core); `standard` is quick's settings trained 6x longer (1500 updates, evaluated at 250,
+1000 and 1500: how a method grows with compute; about 13 CPU-minutes a run); `smoke` is seconds of learning, for
 tests. `describe` writes what a profile changes
 against the released settings, for the leaderboard's budget lines. This module imports nothing heavy, so
 the leaderboard can read it without the simulator.
@@ -46,16 +46,17 @@ class Profile:
     seconds_per_run: float = 6 * 3600
     """Wall time of one benchmark run on one worker (train + evaluate one task, method and seed; `bench`
     multiplies it by the runs it plans) (s): quick's and standard's from the process CPU seconds of
-    `benchmarks/results/phases.csv` (a quick run 126 s on average over the 8 methods; standard's about 0.275 s an
-    update more and two more evaluations) times 1.4, the wall time per CPU second of the last full grid on 2 Ray
-    workers; paper a guess of 6 GPU-hours, never measured."""
+    `benchmarks/results/phases.csv` (a run at quick's training CPU 126 s on average over the 8 methods; standard's
+    about 0.49 s a width-16 update more and two more evaluations) times 1.4, the wall time per CPU second of the
+    last full grid on 2 Ray workers; paper a guess of 6 GPU-hours, never measured."""
 
 
-QUICK = dict(width=8, latent=4, batch_size=8, updates=400, replay_capacity=4096, replay_ratio=80, warmup=16,
+QUICK = dict(width=16, latent=8, batch_size=8, updates=250, replay_capacity=4096, replay_ratio=80, warmup=16,
              augment_every_n=3, occupancy_stride=4, occupancy_samples=32, n_step=10, l1_lambda=0.3)
-"""quick's overrides: the net at width 8 / latent 4 / batch 8, which learns the most per CPU-minute of the scales
-measured (docs/results.md, "The quick scale"), for 400 updates, the most that lets the grid (8 methods x 8 tasks
-x 3 seeds) run in two sittings of 2.5 h on 2 cores."""
+"""quick's overrides: the net at width 16 / latent 8 / batch 8, which placed the NBP layer within one voxel of the
+held-out keyframes more often than width 8 or batch 16 at every training budget measured, and had the best SR at
+the grid's budget (docs/results.md, "The quick scale"), for 250 updates: the training CPU (about 2.4 min) that lets
+the grid (8 methods x 8 tasks x 3 seeds) run in two sittings of 2.5 h on 2 cores."""
 
 PROFILES: dict[str, Profile] = {
     "smoke": Profile("smoke", dict(width=8, latent=4, dense_feats=32, batch_size=4, updates=6, replay_capacity=256,
@@ -64,8 +65,8 @@ PROFILES: dict[str, Profile] = {
                      max_demos=2, checkpoint_every=2, log_every=1, episodes=2, seeds=1, seconds_per_run=60),
     "quick": Profile("quick", QUICK, lr_scale=4.0, checkpoint_every=50, log_every=10, episodes=10, seeds=3,
                      seconds_per_run=180),
-    "standard": Profile("standard", {**QUICK, "updates": 2400}, lr_scale=4.0, checkpoint_every=200, log_every=20,
-                        episodes=10, seeds=1, eval_at=(400, 1600), seconds_per_run=1000),
+    "standard": Profile("standard", {**QUICK, "updates": 1500}, lr_scale=4.0, checkpoint_every=200, log_every=20,
+                        episodes=10, seeds=1, eval_at=(250, 1000), seconds_per_run=1100),
     "paper": Profile("paper"),
 }
 """Training profiles by name (the CLI's `--profile`), smallest first."""
