@@ -603,7 +603,11 @@ def test_readme_tables_are_rebuilt_from_their_files_and_a_stale_cell_is_caught(t
     from ota_skill.leaderboard.cli import GENERATED_DOCS
     assert all(readme.check_readme(ROOT / name, ROOT) == [] for name in GENERATED_DOCS)
     copy = tmp_path / "results.md"
-    copy.write_text(RESULTS_PAGE.read_text().replace("| Random (active) | 0.00 |", "| Random (active) | 0.50 |"))
+    text = RESULTS_PAGE.read_text()
+    first = text.split("<!-- table: outcomes", 1)[1].splitlines()[3]  # the outcomes table's first row
+    cells = first.split("|")
+    cells[2] = " 9.99 "  # its success share, stale
+    copy.write_text(text.replace(first, "|".join(cells), 1))
     assert readme.check_readme(copy, ROOT) == ["outcomes"]
     written = readme.write_readme(copy, ROOT)
     assert written == ["outcomes", "levers", "scale", "phases", "updates", "seeds", "seed_grid", "measurements"]
