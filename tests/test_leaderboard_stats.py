@@ -37,19 +37,21 @@ def outcomes(successes: int, n: int = 10) -> list[EpisodeRecord]:
 
 # ---- ranks -----------------------------------------------------------------------------------------
 
-def test_overlapping_intervals_share_a_rank_and_a_chain_joins_them():
-    # A above everything; B and C overlap; D touches C (touching ends overlap); E apart below; F without interval
+def test_a_rank_counts_the_rows_whose_interval_lies_wholly_above():
+    # A above everything; B and C overlap; D touches C (touching ends overlap), below B; E apart below; F without
     spans = [(0.8, 0.9), (0.4, 0.6), (0.3, 0.45), (0.1, 0.3), (0.0, 0.05), None]
-    assert interval_ranks(spans, higher_is_better=True) == ["1", "2", "2", "2", "5", "–"]
-    # B and D do not overlap themselves, only through C: one rank, which claims no order between them
+    assert interval_ranks(spans, higher_is_better=True) == ["1", "2", "2", "3", "5", "–"]
     assert interval_ranks([(0.4, 0.6), (0.1, 0.3)], True) == ["1", "2"]
-    assert interval_ranks([(0.4, 0.6), (0.1, 0.3), (0.25, 0.45)], True) == ["1", "1", "1"]
+    # a third row overlapping both does not join them: the second is still measurably below the first
+    assert interval_ranks([(0.4, 0.6), (0.1, 0.3), (0.25, 0.45)], True) == ["1", "2", "1"]
+    # a wide interval at the bottom is not below a narrow one at the top, so nothing ranks it down
+    assert interval_ranks([(0.7, 0.8), (0.0, 0.75), (0.2, 0.3)], True) == ["1", "1", "2"]
 
 
 def test_ranks_compare_the_printed_ends_and_lower_is_better_for_episode_length():
     assert interval_ranks([(0.101, 0.2), (0.05, 0.104)], True) == ["1", "1"]  # 0.10 and 0.10 as printed: they touch
     assert interval_ranks([(0.106, 0.2), (0.05, 0.104)], True) == ["1", "2"]  # 0.11 > 0.10
-    assert interval_ranks([(3.0, 4.0), (9.0, 10.0), (3.5, 9.5)], False) == ["1", "1", "1"]
+    assert interval_ranks([(3.0, 4.0), (9.0, 10.0), (3.5, 9.5)], False) == ["1", "2", "1"]
     assert interval_ranks([(3.0, 4.0), (9.0, 10.0)], False) == ["1", "2"]  # the shorter episodes rank first
 
 

@@ -2,10 +2,9 @@
 
 Per run (a method or submission of a table): the mean over tasks the paper prints and the interquartile mean, each
 with its stratified bootstrap interval over tasks, seeds and episodes (`ota_skill.evaluation.intervals`), and the
-probability that it improves on another run. Ranks (`interval_ranks`): rows whose intervals of the average overlap,
-directly or through a chain of overlapping rows, share a rank; a rank above another always means that every row of
-the one has an interval wholly above every row of the other (printed ends), so no order is claimed that the
-intervals do not back.
+probability that it improves on another run. A row's rank (`interval_ranks`) is 1 + the rows whose
+interval of the average lies wholly above its own (printed ends): it counts the rows measurably better, so no order
+is claimed that the intervals do not back.
 """
 from __future__ import annotations
 
@@ -102,20 +101,9 @@ def improvement(x: Aggregate, y: Aggregate) -> Improvement | None:
 
 
 def interval_ranks(spans: list[tuple[float, float] | None], higher_is_better: bool, digits: int = 2) -> list[str]:
-    """Competition ranks (1, 1, 3) of groups of rows whose intervals (as printed, `digits`) overlap directly or
-    through a chain; `UNRANKED` for a row without an interval (None).
-
-    Sweep from the best end: a row joins the group above while its interval reaches the lowest (highest, for
-    lower-is-better) end seen in that group; otherwise it starts a new group, ranked 1 + the rows above it.
-    """
-    shown = [None if s is None else tuple(round(v if higher_is_better else -v, digits) for v in s) for s in spans]
-    shown = [None if s is None else (min(s), max(s)) for s in shown]
-    order = sorted((i for i, s in enumerate(shown) if s is not None), key=lambda i: -shown[i][1])
-    ranks, rank, floor = [UNRANKED] * len(spans), 0, None
-    for place, i in enumerate(order):
-        low, high = shown[i]
-        if floor is None or high < floor:
-            rank, floor = place + 1, low
-        floor = min(floor, low)
-        ranks[i] = str(rank)
-    return ranks
+    """Each row's rank: 1 + the number of rows measurably better, whose interval (as printed, `digits`) lies wholly
+    above its own (wholly below, for lower-is-better; ends that touch overlap); `UNRANKED` for a row without an
+    interval (None)."""
+    shown = [None if s is None else sorted(round(v if higher_is_better else -v, digits) for v in s) for s in spans]
+    known = [s for s in shown if s is not None]
+    return [UNRANKED if s is None else str(1 + sum(other[0] > s[1] for other in known)) for s in shown]

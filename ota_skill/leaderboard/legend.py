@@ -31,11 +31,12 @@ seed's episodes with replacement (so one seed still gets the interval its episod
 - Probability of improvement P(X > Y): the chance that a run of X scores above a run of Y on the same task (ties
   count one half), averaged over the tasks both have, with its interval; "better" where the interval lies wholly
   above 0.50, "worse" wholly below, else "not told apart".
-- **Rank** (Tables I and II, learned methods only): rows whose intervals of the average overlap (as printed; ends
-  that touch overlap), directly or through a chain of overlapping rows, share a rank; ranks count as in sports
-  (1, 1, 3). So a better rank always means an interval wholly above those of every row of the worse rank, and a shared
-  rank claims no order, whatever the means; the cost of the chain is that two rows whose own intervals are apart may
-  share a rank through a third. Rows are sorted by rank, then by mean (an order within a rank that claims nothing).
+- **Rank** (Tables I and II, learned methods only): 1 + the number of rows measurably better, those whose
+  interval of the average lies wholly above the row's own (as printed; ends that touch overlap). A row that no
+  interval sets below another is first; two rows share a rank when as many rows are measurably better than each,
+  which claims no order between them, whatever the means; a worse rank says that some row is measurably better than
+  this one, not that every row of a better rank is. Rows are sorted by rank, then by mean (an order within a rank
+  that claims nothing).
 
 **Blocks.** Each table splits its rows in up to three blocks, each with its budget line (every field of it holds for
 every row of the block, else it says "per row"):
