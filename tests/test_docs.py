@@ -48,7 +48,7 @@ def test_the_docs_index_lists_every_page():
 
 
 @pytest.mark.usefixtures("one_seed_quick")
-def test_the_readme_snapshot_ranks_the_complete_rows_of_the_largest_profile(tmp_path):
+def test_the_readme_snapshot_orders_the_complete_rows_of_the_largest_profile(tmp_path):
     import pandas as pd
 
     from ota_skill.leaderboard.readme import snapshot_table
@@ -65,13 +65,13 @@ def test_the_readme_snapshot_ranks_the_complete_rows_of_the_largest_profile(tmp_
                  + rows("c2f_front", "quick", 0.25) + rows("c2f_front", "quick", 0.0, updates=100)
                  ).to_csv(csv, index=False)
     lines = snapshot_table(csv).splitlines()
-    assert lines[0] == "| rank | method | SR, mean over the 8 tasks | episodes × seeds per task | updates | profile |"
+    assert lines[0] == "| method | SR, mean over the 8 tasks | episodes × seeds per task | updates | profile |"
     # too few tasks or episodes: left out; a method at its most updates
-    assert lines[2:] == ["| 1 | mine † (privileged) | 0.38 | 10×1 | – | `quick` |",
-                         "| 2 | C2F (front) | 0.25 | 10×1 | 400 | `quick` |",
-                         "| 2 | Ours (active) | 0.25 | 10×1 | 400 | `quick` |"]
+    assert lines[2:] == ["| mine † (privileged) | 0.38 | 10×1 | – | `quick` |",
+                         "| C2F (front) | 0.25 | 10×1 | 400 | `quick` |",
+                         "| Ours (active) | 0.25 | 10×1 | 400 | `quick` |"]
     # no row at the protocol anywhere: the largest profile's rows with every task, saying what they fall short of
     pd.DataFrame(rows("ours", "quick", 0.25, episodes=5) + rows("bc_active", "quick", 0.9, TASKS[:7])).to_csv(
         csv, index=False)
     assert snapshot_table(csv).splitlines()[2:] == [
-        "| 1 | Ours (active) | 0.25 | 5×1 (protocol 10×1) | 400 | `quick` |"]
+        "| Ours (active) | 0.25 | 5×1 (protocol 10×1) | 400 | `quick` |"]
