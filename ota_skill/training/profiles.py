@@ -45,10 +45,11 @@ class Profile:
     checkpoint kept there as `agents.checkpoint.kept_checkpoint`): how a method grows with compute."""
     seconds_per_run: float = 6 * 3600
     """Wall time of one benchmark run on one worker (train + evaluate one task, method and seed; `bench`
-    multiplies it by the runs it plans) (s): quick's and standard's from the process CPU seconds of
-    `benchmarks/results/phases.csv` (a run at quick's training CPU 126 s on average over the 8 methods; standard's
-    about 0.49 s a width-16 update more and two more evaluations) times 1.4, the wall time per CPU second of the
-    last full grid on 2 Ray workers; paper a guess of 6 GPU-hours, never measured."""
+    multiplies it by the runs it plans) (s): quick's the mean of its grid (192 runs, 365 min of sittings on 2 Ray
+    workers; press_switch and open_drawer about 140 s, the six longer tasks 240-250 s); standard's from the process
+    CPU seconds of `benchmarks/results/phases.csv` (quick's training CPU plus about 0.49 s a width-16 update more and
+    two more evaluations) times 1.4, the wall time per CPU second of an earlier grid on 2 Ray workers, not yet
+    measured (quick's estimate made that way was 20% short); paper a guess of 6 GPU-hours, never measured."""
 
 
 QUICK = dict(width=16, latent=8, batch_size=8, updates=250, replay_capacity=4096, replay_ratio=80, warmup=16,
@@ -64,7 +65,7 @@ PROFILES: dict[str, Profile] = {
                                    occupancy_samples=16),
                      max_demos=2, checkpoint_every=2, log_every=1, episodes=2, seeds=1, seconds_per_run=60),
     "quick": Profile("quick", QUICK, lr_scale=4.0, checkpoint_every=50, log_every=10, episodes=10, seeds=3,
-                     seconds_per_run=180),
+                     seconds_per_run=230),
     "standard": Profile("standard", {**QUICK, "updates": 1500}, lr_scale=4.0, checkpoint_every=200, log_every=20,
                         episodes=10, seeds=1, eval_at=(250, 1000), seconds_per_run=1100),
     "paper": Profile("paper"),
