@@ -40,7 +40,7 @@ def parser() -> argparse.ArgumentParser:
                    f"{ {p: q.seeds for p, q in PROFILES.items()} })")
     p.add_argument("--profile", choices=PROFILES, default="quick",
                    help="training scale: smoke (tests), quick (the CPU leaderboard), standard (quick's settings "
-                        "for 6x the updates), paper (the released settings, for GPUs); default %(default)s")
+                        "for 4x the updates), paper (the released settings, for GPUs); default %(default)s")
     p.add_argument("--episodes", type=int, help="evaluation episodes per seed (default: the profile's, "
                    f"{ {p: q.episodes for p, q in PROFILES.items()} })")
     p.add_argument("--executor", choices=("local", "ray"), default="local",

@@ -3,9 +3,9 @@
 A profile overrides scale fields of a method config (`ota_skill.agents.methods.MethodConfig`) and may scale
 its learning rates. `paper` keeps every released setting (40,000 updates, batch 128, width 64, lr 5e-4,
 1-step TD; for a CUDA GPU); `quick` is the CPU profile of the leaderboard (about 3 minutes per task and
-method and seed on one core); `standard` is quick's settings trained 6x longer (1500 updates, evaluated at 250,
-1000 and 1500: how a method grows with compute; about 13 CPU-minutes a run); `smoke` is seconds of learning, for
-tests. `describe` writes what a profile changes
+method and seed on one core); `standard` is quick's settings trained 4x longer (1000 updates, evaluated at 250,
+500 and 1000: how a method grows with compute; about 14 CPU-minutes a run on the longer tasks); `smoke` is seconds
+of learning, for tests. `describe` writes what a profile changes
 against the released settings, for the leaderboard's budget lines. This module imports nothing heavy, so
 the leaderboard can read it without the simulator.
 """
@@ -46,10 +46,10 @@ class Profile:
     seconds_per_run: float = 6 * 3600
     """Wall time of one benchmark run on one worker (train + evaluate one task, method and seed; `bench`
     multiplies it by the runs it plans) (s): quick's the mean of its grid (192 runs, 365 min of sittings on 2 Ray
-    workers; press_switch and open_drawer about 140 s, the six longer tasks 240-250 s); standard's from the process
-    CPU seconds of `benchmarks/results/phases.csv` (quick's training CPU plus about 0.49 s a width-16 update more and
-    two more evaluations) times 1.4, the wall time per CPU second of an earlier grid on 2 Ray workers, not yet
-    measured (quick's estimate made that way was 20% short); paper a guess of 6 GPU-hours, never measured."""
+    workers; press_switch and open_drawer about 140 s, the six longer tasks 240-250 s); standard's from the first
+    runs of its grid (Ours on basketball_in_hoop and meat_off_grill on 2 Ray workers, each at 95% of a core: 45 s of
+    setup, then 0.70 s an update), 45 + 1000 x 0.70 s plus three evaluations, not yet measured whole; paper a guess
+    of 6 GPU-hours, never measured."""
 
 
 QUICK = dict(width=16, latent=8, batch_size=8, updates=250, replay_capacity=4096, replay_ratio=80, warmup=16,
@@ -66,8 +66,8 @@ PROFILES: dict[str, Profile] = {
                      max_demos=2, checkpoint_every=2, log_every=1, episodes=2, seeds=1, seconds_per_run=60),
     "quick": Profile("quick", QUICK, lr_scale=4.0, checkpoint_every=50, log_every=10, episodes=10, seeds=3,
                      seconds_per_run=230),
-    "standard": Profile("standard", {**QUICK, "updates": 1500}, lr_scale=4.0, checkpoint_every=200, log_every=20,
-                        episodes=10, seeds=1, eval_at=(250, 1000), seconds_per_run=1100),
+    "standard": Profile("standard", {**QUICK, "updates": 1000}, lr_scale=4.0, checkpoint_every=250, log_every=20,
+                        episodes=10, seeds=1, eval_at=(250, 500), seconds_per_run=850),
     "paper": Profile("paper"),
 }
 """Training profiles by name (the CLI's `--profile`), smallest first."""

@@ -24,7 +24,7 @@ this module.
 
 Profiles (`training.profiles`) override the scale fields of a method config and may scale its learning
 rates: `paper` (the released settings; for a CUDA GPU), `quick` (the CPU default, about 3 minutes for one
-task, method and seed), `standard` (quick's settings, 6x the updates) and `smoke` (seconds of learning, for tests).
+task, method and seed), `standard` (quick's settings, 4x the updates) and `smoke` (seconds of learning, for tests).
 """
 
 from __future__ import annotations
