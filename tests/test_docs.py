@@ -48,7 +48,7 @@ def test_the_docs_index_lists_every_page():
 
 
 @pytest.mark.usefixtures("one_seed_quick")
-def test_the_readme_snapshot_orders_the_complete_rows_of_the_largest_profile(tmp_path):
+def test_the_readme_snapshot_orders_the_complete_rows_of_the_profile_with_the_most(tmp_path):
     import pandas as pd
 
     from ota_skill.leaderboard.readme import snapshot_table
@@ -63,10 +63,10 @@ def test_the_readme_snapshot_orders_the_complete_rows_of_the_largest_profile(tmp
                  + rows("oracle", "quick", 0.95, episodes=2) + rows("ours", "smoke", 1.0, episodes=2)
                  + rows("mine", "quick", 0.375, submission=True, notes="privileged: reads the simulator")
                  + rows("c2f_front", "quick", 0.25) + rows("c2f_front", "quick", 0.0, updates=100)
-                 ).to_csv(csv, index=False)
+                 + rows("ours", "standard", 0.5, updates=1000)).to_csv(csv, index=False)
     lines = snapshot_table(csv).splitlines()
     assert lines[0] == "| method | SR, mean over the 8 tasks | episodes × seeds per task | updates | profile |"
-    # too few tasks or episodes: left out; a method at its most updates
+    # too few tasks or episodes: left out; a method at its most updates; quick has more complete rows than standard
     assert lines[2:] == ["| mine † (privileged) | 0.38 | 10×1 | – | `quick` |",
                          "| C2F (front) | 0.25 | 10×1 | 400 | `quick` |",
                          "| Ours (active) | 0.25 | 10×1 | 400 | `quick` |"]

@@ -222,20 +222,22 @@ def seed_grid_table(csv: Path) -> str:
 
 
 def snapshot_table(csv: Path) -> str:
-    """The leaderboard's top `SNAPSHOT_ROWS` rows for the README: of the largest profile with a row that covers every
-    task at its protocol (`Profile.episodes` per seed, `Profile.seeds` seeds), those rows (methods and submissions)
-    by their mean SR over the tasks (each task's seeds averaged first; printed as LEADERBOARD.md prints its averages),
-    with the updates and the profile they are at; no rank, which only the intervals of LEADERBOARD.md can give. Where
-    no profile has such a row, the largest profile's rows that cover every task with fewer seeds or episodes, their
-    cell saying the protocol they fall short of."""
+    """The leaderboard's top `SNAPSHOT_ROWS` rows for the README: of the profile with the most rows that cover every
+    task at its protocol (`Profile.episodes` per seed, `Profile.seeds` seeds; the largest profile of those tied), so
+    the table where the most methods meet, those rows (methods and submissions) by their mean SR over the tasks
+    (each task's seeds averaged first; printed as LEADERBOARD.md prints its averages), with the updates and the
+    profile they are at; no rank, which only the intervals of LEADERBOARD.md can give. Where no profile has such a
+    row, the same of the rows that cover every task with fewer seeds or episodes, their cell saying the protocol
+    they fall short of."""
     df = pd.read_csv(csv)
     for complete in (True, False):
-        for profile in reversed(list(PROFILES)):
-            if out := _snapshot_rows(df[df.profile == profile], profile, complete):
-                top = pd.DataFrame(out).sort_values("sr", ascending=False, kind="stable").head(SNAPSHOT_ROWS)
-                shown = [f"{x:.2f}" for x in top.sr]  # as LEADERBOARD.md prints an average
-                return markdown_table(top.assign(sr=shown).rename(
-                    columns={"sr": f"SR, mean over the {len(TASKS)} tasks"}))
+        found = {p: out for p in reversed(list(PROFILES)) if (out := _snapshot_rows(df[df.profile == p], p, complete))}
+        if found:
+            out = max(found.values(), key=len)  # the first of the longest: the largest profile on ties
+            top = pd.DataFrame(out).sort_values("sr", ascending=False, kind="stable").head(SNAPSHOT_ROWS)
+            shown = [f"{x:.2f}" for x in top.sr]  # as LEADERBOARD.md prints an average
+            return markdown_table(top.assign(sr=shown).rename(
+                columns={"sr": f"SR, mean over the {len(TASKS)} tasks"}))
     raise ValueError(f"{csv}: no row covers every task")
 
 
