@@ -46,10 +46,10 @@ class Profile:
     seconds_per_run: float = 6 * 3600
     """Wall time of one benchmark run on one worker (train + evaluate one task, method and seed; `bench`
     multiplies it by the runs it plans) (s): quick's the mean of its grid (192 runs, 365 min of sittings on 2 Ray
-    workers; press_switch and open_drawer about 140 s, the six longer tasks 240-250 s); standard's from the first
-    runs of its grid (Ours on basketball_in_hoop and meat_off_grill on 2 Ray workers, each at 95% of a core: 45 s of
-    setup, then 0.70 s an update), 45 + 1000 x 0.70 s plus three evaluations, not yet measured whole; paper a guess
-    of 6 GPU-hours, never measured."""
+    workers; press_switch and open_drawer about 140 s, the six longer tasks 240-250 s); standard's the mean of its
+    grid's first sitting (14 runs in 107.4 min on 2 Ray workers, each at 95% of a core: Ours about 960 s, C2F (front)
+    about 800; 15-65 s of setup, 730-790 s for the 1000 updates, the rest three evaluations); paper a guess of 6
+    GPU-hours, never measured."""
 
 
 QUICK = dict(width=16, latent=8, batch_size=8, updates=250, replay_capacity=4096, replay_ratio=80, warmup=16,
@@ -67,7 +67,7 @@ PROFILES: dict[str, Profile] = {
     "quick": Profile("quick", QUICK, lr_scale=4.0, checkpoint_every=50, log_every=10, episodes=10, seeds=3,
                      seconds_per_run=230),
     "standard": Profile("standard", {**QUICK, "updates": 1000}, lr_scale=4.0, checkpoint_every=250, log_every=20,
-                        episodes=10, seeds=1, eval_at=(250, 500), seconds_per_run=850),
+                        episodes=10, seeds=1, eval_at=(250, 500), seconds_per_run=920),
     "paper": Profile("paper"),
 }
 """Training profiles by name (the CLI's `--profile`), smallest first."""
