@@ -175,8 +175,12 @@ def test_today_s_results_read_unchanged_with_updates_in_the_key():
     assert lb.RESULTS_KEY == lb.RUN_KEY + ("updates",)
     assert lb.VIEWPOINTS_UNIQUE == lb.RUN_KEY + ("episode", "step")
     df = lb.read_results(lb.__file__.replace("ota_skill/leaderboard/__init__.py", "leaderboard/results.csv"))
-    assert not df.duplicated(list(lb.RUN_KEY)).any()  # one row per run: every row is in Tables I-III
-    assert len(main_rows(df)) == len(df)
+    assert not df.duplicated(list(lb.RESULTS_KEY)).any()
+    # a profile without checkpoint evaluations (quick) has one row per run, every one in Tables I-III; the
+    # checkpoint rows of one with them (standard) leave one row per run there, the one at its most updates
+    quick = df[df.profile == "quick"]
+    assert len(main_rows(quick)) == len(quick) and not quick.duplicated(list(lb.RUN_KEY)).any()
+    assert not main_rows(df).duplicated(list(lb.RUN_KEY)).any()
 
 
 def test_a_grid_of_more_seeds_is_a_block_of_its_own(tmp_path):
