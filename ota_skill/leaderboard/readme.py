@@ -231,9 +231,9 @@ def snapshot_table(csv: Path) -> str:
     they fall short of."""
     df = pd.read_csv(csv)
     for complete in (True, False):
-        found = {p: out for p in reversed(list(PROFILES)) if (out := _snapshot_rows(df[df.profile == p], p, complete))}
+        found = [out for p in reversed(list(PROFILES)) if (out := _snapshot_rows(df[df.profile == p], p, complete))]
         if found:
-            out = max(found.values(), key=len)  # the first of the longest: the largest profile on ties
+            out = max(found, key=len)  # the first of the longest: the largest profile on ties
             top = pd.DataFrame(out).sort_values("sr", ascending=False, kind="stable").head(SNAPSHOT_ROWS)
             shown = [f"{x:.2f}" for x in top.sr]  # as LEADERBOARD.md prints an average
             return markdown_table(top.assign(sr=shown).rename(
