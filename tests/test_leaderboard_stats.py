@@ -171,6 +171,20 @@ def test_rows_of_one_run_at_several_update_counts_coexist_and_make_the_compute_t
     assert (results.parent / "figures" / "compute.png").exists()
 
 
+def test_the_docs_standard_compute_table_is_the_compute_section_at_standard(tmp_path):
+    from ota_skill.leaderboard import readme
+    results = tmp_path / "leaderboard" / "results.csv"
+    lb.upsert_rows(results, [row(method="c2f_front", profile="quick", sr=0.3, updates=250)])
+    with pytest.raises(ValueError, match="no rows at profile standard"):
+        readme.standard_compute_table(results)
+    lb.upsert_rows(results, [row(task=t, sr=sr, updates=u, profile="standard", run_id=f"o{t[:3]}{u}")
+                             for t in ("open_drawer", "press_switch") for u, sr in ((250, 0.1), (1000, 0.3))])
+    table = readme.standard_compute_table(results).splitlines()
+    compute = lb.render(results, results.parent).read_text().split("## How each method grows with compute", 1)[1]
+    assert len(table) == 3 and table[2].startswith("| Ours (active) | `standard` | 0.10 [")
+    assert table[0] in compute and table[2] in compute and "| C2F (front) | `quick` |" in compute
+
+
 def test_today_s_results_read_unchanged_with_updates_in_the_key():
     assert lb.RESULTS_KEY == lb.RUN_KEY + ("updates",)
     assert lb.VIEWPOINTS_UNIQUE == lb.RUN_KEY + ("episode", "step")

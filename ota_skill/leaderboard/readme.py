@@ -16,8 +16,10 @@ from pathlib import Path
 
 import pandas as pd
 
+from ota_skill.leaderboard.compute import compute_points, compute_table
 from ota_skill.leaderboard.display import markdown_table, method_label
 from ota_skill.leaderboard.paper import read_paper_results
+from ota_skill.leaderboard.store import read_records, read_results
 from ota_skill.names import METHODS, TASKS, paper_name
 from ota_skill.training.profiles import PROFILES, describe
 from ota_skill.utils.files import atomic_write_text
@@ -221,6 +223,16 @@ def seed_grid_table(csv: Path) -> str:
     return markdown_table(out)
 
 
+def standard_compute_table(csv: Path) -> str:
+    """The rows of LEADERBOARD.md's compute section at profile `standard`: each method's mean SR at each update count
+    with its interval, beside the paper's (from the results file and its episode records, as `generate.render`)."""
+    df = read_results(csv)
+    df = df[df.profile == "standard"]
+    if df.empty:
+        raise ValueError(f"{csv}: no rows at profile standard")
+    return compute_table(compute_points(df, read_records(df, csv)))
+
+
 def snapshot_table(csv: Path) -> str:
     """The leaderboard's top `SNAPSHOT_ROWS` rows for the README: of the profile with the most rows that cover every
     task at its protocol (`Profile.episodes` per seed, `Profile.seeds` seeds; the largest profile of those tied), so
@@ -284,6 +296,7 @@ README_TABLES: dict[str, tuple[str, Callable[[Path], str]]] = {
     "scale": ("benchmarks/results/scale", scale_table),
     "phases": ("benchmarks/results/phases.csv", phases_table),
     "seed_grid": ("benchmarks/results/four_seeds.csv", seed_grid_table),
+    "standard_compute": ("leaderboard/results.csv", standard_compute_table),
     "snapshot": ("leaderboard/results.csv", snapshot_table),
     "profiles": ("ota_skill/training/profiles.py", profiles_table),
 }
