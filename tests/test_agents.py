@@ -309,19 +309,41 @@ def _blob_batch(n: int, generator: torch.Generator) -> dict[str, torch.Tensor]:
             TASK_REWARD.name: torch.full((n,), 100.0), "terminal": torch.ones(n, dtype=torch.bool)}
 
 
+@pytest.mark.parametrize("term", ["margin_lambda", "ce_lambda"])
 @pytest.mark.parametrize("demo", [0.0, 1.0])
-def test_large_margin_loss_reads_demo_rows_only(demo: float):
+def test_supervised_terms_read_demo_rows_only(demo: float, term: str):
     cfg = QAttentionConfig(name="nbp", head_bins=(72, 72, 72, 2), head_names=("rot_x", "rot_y", "rot_z", "gripper"),
                            width=8, latent=4)
     weights = {}
-    for margin_lambda in (0.0, 1.0):
+    for weight in (0.0, 1.0):
         torch.manual_seed(0)
-        layer = QAttentionLayer(replace(cfg, margin_lambda=margin_lambda), "cpu", training=True)
+        layer = QAttentionLayer(replace(cfg, **{term: weight}), "cpu", training=True)
         batch = layer_batch(layer, 4, torch.Generator().manual_seed(1))
         layer.update({**batch, DEMO.name: torch.full((4,), demo)})
-        weights[margin_lambda] = [p.detach().clone() for p in layer.online.parameters()]
+        weights[weight] = [p.detach().clone() for p in layer.online.parameters()]
     same = all(torch.equal(a, b) for a, b in zip(weights[0.0], weights[1.0]))
     assert same == (demo == 0.0)
+
+
+def test_cross_entropy_beside_td_fits_demo_actions_the_td_loss_alone_does_not():
+    # Demo rows whose action is one fixed voxel and bins, with zero reward and no bootstrap: TD alone has nothing to
+    # pull the demo action above the rest; the cross-entropy term makes it the greedy action within 60 updates.
+    cfg = QAttentionConfig(name="nbp", head_bins=(72, 72, 72, 2), head_names=("rot_x", "rot_y", "rot_z", "gripper"),
+                           width=8, latent=4, lr=2e-3)
+    greedy = {}
+    for weight in (0.0, 1.0):
+        torch.manual_seed(0)
+        layer = QAttentionLayer(replace(cfg, ce_lambda=weight), "cpu", training=True)
+        batch = _blob_batch(8, torch.Generator().manual_seed(2))
+        batch.update({TASK_REWARD.name: torch.zeros(8), DEMO.name: torch.ones(8)})
+        for _ in range(60):
+            layer.update(batch)
+        with torch.no_grad():
+            q_map, head_q = layer.online(batch["nbp_voxels"], batch["nbp_proprio"])
+        hits = (losses.argmax_voxel(q_map) == batch["nbp_voxel_index"]).all(-1)
+        bins = losses.argmax_heads(head_q, cfg.head_bins) == batch["nbp_head_bins"]
+        greedy[weight] = float(hits.float().mean()), float(bins.float().mean())
+    assert greedy[1.0] == (1.0, 1.0) and greedy[0.0][1] < 0.5
 
 
 def test_q_attention_layer_learns_to_localise_a_target_from_the_voxels():

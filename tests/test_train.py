@@ -11,8 +11,9 @@ import torch
 
 from ota_skill import names
 from ota_skill.agents.checkpoint import CHECKPOINT, read_checkpoint
+from ota_skill.agents.losses import cross_entropy
 from ota_skill.agents.methods import ADDED_FIELD_DEFAULTS, BASELINES_DIR, MethodConfig, load_method
-from ota_skill.agents.stack import Stack, TrainedPolicy, bc_loss, load_policy
+from ota_skill.agents.stack import Stack, TrainedPolicy, load_policy
 from ota_skill.sim.active_env import Phase
 from ota_skill.train import main
 from ota_skill.training.config import resolve, run_config
@@ -117,13 +118,13 @@ def test_stack_acts_in_both_phases(method):
     assert stack.step_rows["nbv_head_bins"].shape == ((2, 2) if cfg.choose_view else (2, 0))
 
 
-def test_bc_loss_known_answer():
+def test_cross_entropy_known_answer():
     q_map, head_q = torch.zeros(3, 16, 16, 16), torch.zeros(3, 74)
     index, bins = torch.tensor([[1, 2, 3]] * 3), torch.tensor([[5, 1]] * 3)
     expected = (math.log(16 ** 3) + math.log(72) + math.log(2)) / 3
-    assert bc_loss(q_map, head_q, index, bins, (72, 2)).tolist() == pytest.approx([expected] * 3)
+    assert cross_entropy(q_map, head_q, index, bins, (72, 2)).tolist() == pytest.approx([expected] * 3)
     q_map[:, 1, 2, 3], head_q[:, 5], head_q[:, 73] = 50.0, 50.0, 50.0
-    assert bc_loss(q_map, head_q, index, bins, (72, 2)).max() < 1e-6
+    assert cross_entropy(q_map, head_q, index, bins, (72, 2)).max() < 1e-6
 
 
 # -- the trainer --------------------------------------------------------------------------------------

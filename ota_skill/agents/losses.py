@@ -7,8 +7,10 @@ the translation and the K heads; the target r + gamma (1 - terminal) v' is clamp
 rows, `returns`, bootstrap with gamma^m); the TD error is the Huber loss of each chosen Q against that one target,
 averaged over the 1 + K columns; an L1 penalty on every Q value is added; the loss is weighted by the PER importance
 weights; the priority is sqrt(mean Huber delta), normalised by its batch maximum.
-Not in the released code: DQfD's large-margin loss (`large_margin`) on the demo rows, added with weight
-`margin_lambda` (0, i.e. off, in every method and profile unless set).
+Not in the released code, each on the demo rows only and off (weight 0) unless a method or profile sets it: DQfD's
+large-margin loss (`large_margin`, weight `margin_lambda`) and the cross-entropy of the Q-map and heads as logits
+against the demo action (`cross_entropy`, weight `ce_lambda`; C2FARM-BC's and PerAct's supervised objective, the
+whole loss of the BC baseline).
 """
 
 from __future__ import annotations
@@ -114,6 +116,15 @@ def large_margin(q_map: torch.Tensor, head_q: torch.Tensor, index: torch.Tensor,
     columns += [(h, bins[:, k]) for k, h in enumerate(split_heads(head_q, head_bins))]
     best = torch.stack([(q + torch.full_like(q, margin).scatter(1, a[:, None], 0.0)).amax(-1) for q, a in columns], -1)
     return (best - chosen_q(q_map, head_q, index, bins, head_bins)).mean(-1)
+
+
+def cross_entropy(q_map: torch.Tensor, head_q: torch.Tensor, index: torch.Tensor, bins: torch.Tensor,
+                  head_bins: Sequence[int]) -> torch.Tensor:
+    """Cross-entropy (N,) of the Q-map (as logits over all voxels) and of each head against a discrete action,
+    averaged over the 1 + K terms."""
+    terms = [F.cross_entropy(q_map.flatten(1), flat_voxel(index, q_map.shape[-1]), reduction="none")]
+    terms += [F.cross_entropy(h, bins[:, k], reduction="none") for k, h in enumerate(split_heads(head_q, head_bins))]
+    return torch.stack(terms, -1).mean(-1)
 
 
 def qattention_loss(delta: torch.Tensor, qreg: torch.Tensor, weights: torch.Tensor) -> torch.Tensor:

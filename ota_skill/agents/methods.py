@@ -34,7 +34,7 @@ LOSSES = ("td", "bc")
 """Training losses: `td` = double-DQN from prioritised replay; `bc` = supervised cross-entropy on demos."""
 
 
-ADDED_FIELD_DEFAULTS = {"nbv_margin_lambda": 0.0, "nbp_margin_lambda": 0.0, "margin": 0.8}
+ADDED_FIELD_DEFAULTS = {"nbv_margin_lambda": 0.0, "nbp_margin_lambda": 0.0, "margin": 0.8, "ce_lambda": 0.0}
 """Fields added after run configs were first stored (run directories, exported submissions), with the values
 that train as those runs did: a stored config without them reads as these."""
 
@@ -97,6 +97,9 @@ class MethodConfig:
     """Weight of DQfD's large-margin loss on the NBP layer's demo rows [-] (released 0: TD and L1 only)."""
     margin: float
     """Margin of the large-margin loss [Q units] (DQfD 0.8)."""
+    ce_lambda: float
+    """Weight of the cross-entropy on demo rows beside TD, both layers (`losses.cross_entropy`; C2FARM-BC, PerAct)
+    [-] (released 0: TD and L1 only)."""
     width: int
     """U-Net conv kernels [channels] (paper 64)."""
     latent: int

@@ -110,6 +110,8 @@ class QAttentionConfig:
     """Weight of DQfD's large-margin loss on demo rows (0: the released loss, TD + L1 only)."""
     margin: float = 0.8
     """Margin of that loss (DQfD 0.8)."""
+    ce_lambda: float = 0.0
+    """Weight of the cross-entropy of the Q-map and heads against the demo action on demo rows (0: released)."""
     explore_std: float = 1.0
     """Std (voxels) of the rounded Gaussian noise on the translation index when acting non-deterministically."""
 
@@ -195,10 +197,14 @@ class QAttentionLayer:
         delta = errors.mean(-1)
         qreg = losses.l1_q_regulariser(q_map, head_q, c.l1_lambda)
         loss = losses.qattention_loss(delta, qreg, weights)
+        if c.margin_lambda > 0 or c.ce_lambda > 0:
+            demo = get(DEMO.name) * weights
         if c.margin_lambda > 0:
-            demo = get(DEMO.name)
             margin = losses.large_margin(q_map, head_q, index, bins, c.head_bins, c.margin)
-            loss = loss + c.margin_lambda * (margin * demo * weights).mean()
+            loss = loss + c.margin_lambda * (margin * demo).mean()
+        if c.ce_lambda > 0:
+            ce = losses.cross_entropy(q_map, head_q, index, bins, c.head_bins)
+            loss = loss + c.ce_lambda * (ce * demo).mean()
 
         self.optimizer.zero_grad(set_to_none=True)
         loss.backward()

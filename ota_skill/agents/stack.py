@@ -7,7 +7,7 @@ reads raw ManiSkill observations (`sensor_data`, `sensor_param`, `extra`) of its
 into one world point cloud and builds the 12-d proprio vector. `act` answers the phase the env is in
 (`obs["extra"]["phase"]`): a viewpoint (N, 2) in observe, a pose (N, 8) in act; the replay fields of
 the current step accumulate in `step_rows`. `update` is the double-DQN update of both layers (`td`)
-or the cross-entropy of their Q-maps and heads against the demo actions (`bc`, `bc_loss`).
+or the cross-entropy of their Q-maps and heads against the demo actions (`bc`, `losses.cross_entropy`).
 `TrainedPolicy` is the evaluation-facing face (it implements `ota_skill.evaluation.evaluator.Policy`): `reset`,
 `observe(obs) -> view`, `act(obs) -> pose`, `roi`; `load_policy(run_dir)` builds it from a training run's config and
 checkpoint, without the trainer.
@@ -21,7 +21,6 @@ from dataclasses import replace
 from pathlib import Path
 
 import torch
-import torch.nn.functional as F
 from safetensors.torch import load_file, save_file
 
 from ota_skill.agents import losses
@@ -47,15 +46,6 @@ WORKSPACE_MARGIN = 1e-3
 """Pose targets are clamped this far inside the env's workspace (m), as a crop may reach past it."""
 
 
-def bc_loss(q_map: torch.Tensor, head_q: torch.Tensor, index: torch.Tensor, bins: torch.Tensor,
-            head_bins: tuple[int, ...]) -> torch.Tensor:
-    """Cross-entropy (N,) of the Q-map (as logits over all voxels) and each head, averaged over the 1 + K terms."""
-    terms = [F.cross_entropy(q_map.flatten(1), losses.flat_voxel(index, q_map.shape[-1]), reduction="none")]
-    heads = losses.split_heads(head_q, head_bins)
-    terms += [F.cross_entropy(h, bins[:, k], reduction="none") for k, h in enumerate(heads)]
-    return torch.stack(terms, -1).mean(-1)
-
-
 def proprio_of(extra: Mapping[str, torch.Tensor], grid) -> torch.Tensor:
     """The 12-d proprio vector (N, 12): gripper_open, finger joints (2), tcp xyz, tcp wxyz, normalised view (2)."""
     tcp = extra["tcp_pose"].float()
@@ -73,7 +63,7 @@ class Stack(Agent):
         base = QAttentionConfig(width=config.width, latent=config.latent, dense_feats=config.dense_feats,
                                 weight_decay=config.weight_decay, grad_clip=config.grad_clip, tau=config.tau,
                                 gamma=config.gamma, l1_lambda=config.l1_lambda, reward_scale=config.reward_scale,
-                                margin=config.margin, explore_std=config.explore_std)
+                                margin=config.margin, ce_lambda=config.ce_lambda, explore_std=config.explore_std)
         nbv_layer = replace(base, lr=config.nbv_lr, margin_lambda=config.nbv_margin_lambda)
         nbp_layer = replace(base, lr=config.nbp_lr, margin_lambda=config.nbp_margin_lambda)
         align = config.align and self.active
@@ -197,7 +187,7 @@ class Stack(Agent):
         layer, n, k = agent.layer, agent.layer_config.name, agent.layer_config.keys
         dev = layer.device
         q_map, head_q = layer.online(batch[k.voxels].to(dev, torch.float32), batch[k.proprio].to(dev))
-        loss = bc_loss(q_map, head_q, batch[k.voxel_index].to(dev), batch[k.head_bins].to(dev),
+        loss = losses.cross_entropy(q_map, head_q, batch[k.voxel_index].to(dev), batch[k.head_bins].to(dev),
                        agent.layer_config.head_bins).mean()
         layer.optimizer.zero_grad(set_to_none=True)
         loss.backward()
