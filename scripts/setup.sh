@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
 # Installs ota-skill and what it needs on a Debian 12/13 machine (run as root, or with sudo).
 #   system: Vulkan loader + Mesa lavapipe >= 24.3 (software rendering) where no NVIDIA driver is present
+#   browser: Debian's chromium, for the site's browser tests
 #   python: torch (CPU build 2.13.0 where there is no CUDA), then this package with its test and ray extras
 # Usage: bash scripts/setup.sh            (into the active Python / virtualenv)
 set -euo pipefail
@@ -46,6 +47,11 @@ install_system() {
   mesa_ok || { echo "setup: Mesa $(mesa_version) < 24.3: CPU rendering will not work" >&2; exit 1; }
 }
 
+install_browser() {  # Debian's Chromium, which tests/test_site.py drives through Playwright
+  command -v apt-get >/dev/null 2>&1 || { echo "setup: no apt-get; install Chromium yourself" >&2; return; }
+  [ -x /usr/bin/chromium ] || { $SUDO apt-get update -q; $SUDO apt-get install -y -q chromium; }
+}
+
 install_python() {
   if have_nvidia; then
     $PY -m pip install -q torch
@@ -56,6 +62,7 @@ install_python() {
 }
 
 install_system
+install_browser
 install_python
 $PY -m pip check
 echo "setup: done"

@@ -1,4 +1,5 @@
-"""`python -m ota_skill.leaderboard`: regenerate LEADERBOARD.md and figures from the CSVs (--check: compare)."""
+"""`python -m ota_skill.leaderboard`: regenerate LEADERBOARD.md and figures from the CSVs (--check: compare; --site:
+the static website; --site-screenshot: its index as a PNG)."""
 import argparse
 import sys
 from pathlib import Path
@@ -24,6 +25,11 @@ def parser() -> argparse.ArgumentParser:
     p.add_argument("--readme", type=Path, nargs="*", default=None, metavar="FILE",
                    help="rebuild the generated tables of the README and docs from their committed files instead, "
                         f"run from the repository root (default: {', '.join(GENERATED_DOCS)}; with --check: compare)")
+    p.add_argument("--site", type=Path, metavar="DIR",
+                   help="build the leaderboard as a static website in DIR instead (open DIR/index.html; no network)")
+    p.add_argument("--site-screenshot", type=Path, metavar="PNG",
+                   help="build the site in a temporary folder and write a screenshot of its index to PNG (headless "
+                        "Chromium, /usr/bin/chromium or OTA_CHROMIUM; the README's docs/figures/site.png)")
     return p
 
 
@@ -65,6 +71,22 @@ def _render(args: argparse.Namespace, out: Path) -> int:
     return 0
 
 
+def _site(args: argparse.Namespace) -> int:
+    """Build the static site, or a screenshot of its index."""
+    import time
+
+    from ota_skill.leaderboard.site import build_site
+    start = time.perf_counter()
+    if args.site_screenshot is None:
+        pages = build_site(args.results, args.site, args.viewpoints)
+        print(f"wrote {len(pages)} pages to {args.site} in {time.perf_counter() - start:.1f} s; open "
+              f"{args.site / 'index.html'}")
+        return 0
+    from ota_skill.leaderboard.site.browser import index_screenshot
+    print(f"wrote {index_screenshot(args.results, args.site_screenshot, args.viewpoints)}")
+    return 0
+
+
 def main(argv: list[str] | None = None) -> int:
     """`python -m ota_skill.leaderboard`: regenerate LEADERBOARD.md and figures from the CSVs (--check: compare)."""
     args = parser().parse_args(argv)
@@ -78,6 +100,9 @@ def main(argv: list[str] | None = None) -> int:
     if not args.results.exists():
         print(f"leaderboard: {args.results} does not exist; run `python -m ota_skill.bench` first", file=sys.stderr)
         return ERROR_EXIT
+    if args.site is not None or args.site_screenshot is not None:
+        from ota_skill.leaderboard.site.browser import BrowserError
+        return run_command("leaderboard", (LeaderboardError, BrowserError, OSError), lambda: _site(args))
     out = args.out or args.results.parent
     return run_command("leaderboard", LeaderboardError,
                        lambda: _check(args, out) if args.check else _render(args, out))
