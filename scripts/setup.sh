@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
 # Installs ota-skill and what it needs on a Debian 12/13 machine (run as root, or with sudo).
-#   system: Vulkan loader + Mesa lavapipe >= 24.3 (software rendering) where no NVIDIA driver is present
+#   system: Vulkan loader + Mesa lavapipe >= 24.3 (software rendering) where no NVIDIA driver is present,
+#           bubblewrap (the sandbox of submitted policies)
 #   browser: Debian's chromium, for the site's browser tests
 #   python: torch (CPU build 2.13.0 where there is no CUDA), then this package with its test and ray extras
 # Usage: bash scripts/setup.sh            (into the active Python / virtualenv)
@@ -26,14 +27,14 @@ install_system() {
     echo "setup: no apt-get; install libvulkan1 and Mesa >= 24.3 (lavapipe) yourself" >&2; return
   fi
   local debian; debian=$(cut -d. -f1 /etc/debian_version 2>/dev/null || echo 0)
-  local pkgs="libvulkan1 vulkan-tools"
+  local pkgs="libvulkan1 vulkan-tools bubblewrap"
   if have_nvidia; then
     echo "setup: NVIDIA driver found; using its Vulkan driver"
-    dpkg -s libvulkan1 >/dev/null 2>&1 || { $SUDO apt-get update -q; $SUDO apt-get install -y -q $pkgs; }
+    dpkg -s $pkgs >/dev/null 2>&1 || { $SUDO apt-get update -q; $SUDO apt-get install -y -q $pkgs; }
     return
   fi
-  if dpkg -s libvulkan1 >/dev/null 2>&1 && mesa_ok; then
-    echo "setup: libvulkan1 and Mesa $(mesa_version) already installed"; return
+  if dpkg -s $pkgs >/dev/null 2>&1 && mesa_ok; then
+    echo "setup: $pkgs and Mesa $(mesa_version) already installed"; return
   fi
   if [ "$debian" = "12" ]; then
     echo "deb http://deb.debian.org/debian bookworm-backports main" | $SUDO tee /etc/apt/sources.list.d/bookworm-backports.list >/dev/null

@@ -16,12 +16,12 @@ from tests.submission_kit import edit_manifest, make_submission, results_with_a_
 
 DIVE = "return torch.tensor([[0.0, 0.0, -0.1, 0.0, 1.0, 0.0, 0.0, 1.0]])"
 """An act body inside the workspace box but below the table: the episode ends at once (an execution failure)."""
-LOGGED_RESET = """with open(os.environ['OTA_TEST_LOG'], 'a') as f:
-    f.write('reset\\n')
-self.resets = getattr(self, 'resets', 0) + 1
-if os.environ.get('OTA_TEST_CRASH_ON_RESET') == str(self.resets):
+COUNTED_RESET = """cls = type(self)
+cls.resets = getattr(cls, 'resets', 0) + 1
+if cls.resets == 3:
     os._exit(1)"""
-"""A reset body that logs each call and dies on the reset `OTA_TEST_CRASH_ON_RESET` names."""
+"""A reset body that dies on its process's third reset (the class, and so its count, lives as long as the process;
+the sandbox leaves a policy no other way to tell a test what it did)."""
 
 
 def bench(sub, tmp_path, *extra) -> int:
@@ -29,23 +29,18 @@ def bench(sub, tmp_path, *extra) -> int:
                        "--results", str(tmp_path / "lb" / "results.csv"), "--runs", str(tmp_path / "runs"), *extra])
 
 
-def test_an_interrupted_evaluation_resumes_from_its_records(tmp_path, monkeypatch, capsys):
-    log = tmp_path / "resets.log"
-    monkeypatch.setenv("OTA_TEST_LOG", str(log))
-    monkeypatch.setenv("OTA_TEST_CRASH_ON_RESET", "2")  # the evaluation's second episode dies
-    sub = make_submission(tmp_path / "sub", reset=LOGGED_RESET, act=DIVE)
+def test_an_interrupted_evaluation_resumes_from_its_records(tmp_path, capsys):
+    sub = make_submission(tmp_path / "sub", reset=COUNTED_RESET, act=DIVE)
     results = tmp_path / "lb" / "results.csv"
     before = results_with_a_row(results)
-    assert bench(sub, tmp_path, "--episodes", "2") == 2
+    assert bench(sub, tmp_path, "--episodes", "2") == 2  # resets: validate's, episode 0's, episode 1's (fatal)
     assert "episode 1, step 0, reset(): the policy process died: it exited with code 1" in capsys.readouterr().err
     assert results.read_bytes() == before
     rid = run_id(read_manifest(sub), "press_switch", 0, 2, "smoke", "public")
     context, first = episodes.read_records(partial_path(tmp_path / "runs", "smoke", rid))
     assert len(first) == 1 and first[0].env_seed == eval_seeds(0, 2)[0] and first[0].end == "execution_failure"
-    calls = log.read_text().count("reset")  # validate's reset, episode 0's, episode 1's (fatal)
-    monkeypatch.delenv("OTA_TEST_CRASH_ON_RESET")
+    # a fresh process: validate's reset, then episode 1's only (running episode 0 again would be a fatal third)
     assert bench(sub, tmp_path, "--episodes", "2", "--resume") == 0
-    assert log.read_text().count("reset") == calls + 2  # validate's, then episode 1 only
     row = read_results(results).set_index("method").loc["stay_put"]
     assert row.run_id == rid and row.episodes == 2 and "seeds: public" in row.notes
     _, records = episodes.read_records(episodes.records_path(results, "smoke", rid))

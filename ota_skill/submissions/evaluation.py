@@ -7,7 +7,8 @@ result line per task. After every episode the records so far are written to
 ``<runs>/submissions/<profile>/<run_id>.jsonl`` (`partial_path`); ``resume=True`` continues from there,
 and `discard_partials` removes them once the rows are written. A seed index's run id hashes the
 submission's `manifest.fingerprint` (manifest, code, weights), task, seed index, episodes, profile, seed
-set and the evaluation code version. Any `SubmissionError` ends the evaluation before a row is returned.
+set and the evaluation code version. Any `SubmissionError` ends the evaluation before a row is returned. On
+hidden seeds the policy process must run in its sandbox and may not be privileged (`remote.RemotePolicy`).
 """
 
 from __future__ import annotations
@@ -83,7 +84,7 @@ def evaluate_submission(folder: str | Path, profile: str, episodes: int, seeds: 
         salt = seed_sets.hidden_salt()
     except ValueError as e:
         raise SubmissionError(str(e)) from None
-    policy = RemotePolicy(sub, task_names[0], limits)
+    policy = RemotePolicy(sub, task_names[0], limits, hidden=salt is not None)
     try:
         report = validate(folder, task_names, limits, envs, policy)
         if not report.ok:

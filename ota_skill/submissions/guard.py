@@ -8,15 +8,16 @@ from pathlib import Path
 
 import torch
 from safetensors import SafetensorError
-from safetensors.torch import load_file
+from safetensors.torch import load, load_file
 
 from ota_skill.submissions.errors import SubmissionError
 
 
-def load_weights(path: str | Path) -> dict[str, torch.Tensor]:
-    """Read a safetensors weights file; anything else (a pickle, a torch.save file) is refused."""
+def load_weights(path: str | Path, data: bytes | None = None) -> dict[str, torch.Tensor]:
+    """Read a safetensors weights file (from `data`, its bytes, when given); anything else (a pickle, a torch.save
+    file) is refused."""
     try:
-        return load_file(str(path))
+        return load_file(str(path)) if data is None else load(data)
     except (SafetensorError, OSError, ValueError) as e:
         raise SubmissionError(f"{path}: not a safetensors file ({e}); pickled weights are refused, "
                               f"save them with safetensors.torch.save_file") from None

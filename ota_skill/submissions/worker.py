@@ -1,11 +1,13 @@
 """The policy process: imports a submission's code, builds its policy and answers the evaluator's calls.
 
-Started by `remote.RemotePolicy` with multiprocessing's ``spawn`` (a fresh interpreter that has
-imported nothing of the evaluator's), it caps its own address space (``RLIMIT_AS``), reads the weights
-as safetensors, imports the entry point with unpickling refused and then serves requests over the
-pipe in `wire`'s format: ``build`` (task), ``reset``, ``observe`` and ``act`` (an observation already
-cut to what the policy may see), ``close``. Every reply is ``{"ok": true, "value": ...}`` or
-``{"ok": false, "error": ..., "traceback": ...}``; the process itself never decides what is valid.
+Started by `process.PolicyProcess` as ``python -m ota_skill.submissions.worker FD`` (a fresh interpreter, in
+its sandbox where one can be made), it reads its spec from the connection on file descriptor FD, confines
+itself (`confine`: the uid of its sandbox, then the rlimits of its spec) before any submission code runs,
+reads the weights (safetensors bytes the evaluator sends: the file need not be readable here), imports the
+entry point with unpickling refused and then serves requests over the connection in `wire`'s format: ``build``
+(task), ``reset``, ``observe`` and ``act`` (an observation already cut to what the policy may see), ``close``.
+Every reply is ``{"ok": true, "value": ...}`` or ``{"ok": false, "error": ..., "traceback": ...}``; the
+process itself never decides what is valid.
 
 A privileged policy is bound to a replica of the task's environment in this process (built with
 ``obs_mode="state"``): on ``reset`` the replica is reset with the evaluator's episode seed, and before
@@ -16,9 +18,12 @@ the same scene as the evaluator's without touching it.
 from __future__ import annotations
 
 import importlib.util
+import math
+import os
 import resource
 import sys
 import traceback
+from multiprocessing.connection import Connection
 
 import numpy as np
 import torch
@@ -52,7 +57,7 @@ class Server:
 
     def __init__(self, spec: dict):
         self.spec, self.policy, self.replica, self.replica_task = spec, None, None, None
-        self.weights = load_weights(spec["weights"])
+        self.weights = load_weights(spec["weights"], spec["weights_bytes"].tobytes())
         with no_unpickling():
             module_name, cls_name = spec["entry_point"].split(":")
             name = f"ota_submission_{spec['name']}_{module_name}"
@@ -114,10 +119,38 @@ def _error(e: BaseException) -> dict:
     return {"ok": False, "error": f"{type(e).__name__}: {e}", "traceback": traceback.format_exc()}
 
 
+RLIMITS = {"memory_bytes": resource.RLIMIT_AS, "cpu_seconds": resource.RLIMIT_CPU, "files": resource.RLIMIT_NOFILE,
+           "file_bytes": resource.RLIMIT_FSIZE, "processes": resource.RLIMIT_NPROC}
+"""Spec field -> the rlimit it sets, soft and hard alike (the submission cannot raise it again), except that the CPU
+limit's hard one is a second later: SIGXCPU names the cause first, SIGKILL follows if it is ignored."""
+
+
+def cpu_used() -> int:
+    """CPU seconds this process has used so far (user and system), rounded up."""
+    usage = resource.getrusage(resource.RUSAGE_SELF)
+    return math.ceil(usage.ru_utime + usage.ru_stime)
+
+
+def confine(spec: dict) -> None:
+    """Become the sandbox's uid (started by root: every capability goes with it), then set the spec's rlimits.
+
+    The CPU limit counts from here: the worker's own start (importing torch) is not the submission's. Without a
+    sandbox the process limit is left alone: it would count every process of the evaluator's user.
+    """
+    if spec.get("uid") is not None:
+        os.setgroups([])
+        os.setresgid(spec["uid"], spec["uid"], spec["uid"])
+        os.setresuid(spec["uid"], spec["uid"], spec["uid"])
+    resource.setrlimit(resource.RLIMIT_CORE, (0, 0))
+    values = {**spec, "cpu_seconds": spec.get("cpu_seconds") and cpu_used() + spec["cpu_seconds"]}
+    for field, limit in RLIMITS.items():
+        if values.get(field) and (spec["sandboxed"] or limit != resource.RLIMIT_NPROC):
+            resource.setrlimit(limit, (values[field], values[field] + (limit == resource.RLIMIT_CPU)))
+
+
 def serve(conn, spec: dict) -> None:
-    """The policy process's main loop (multiprocessing target)."""
-    if spec.get("memory_bytes"):
-        resource.setrlimit(resource.RLIMIT_AS, (spec["memory_bytes"], spec["memory_bytes"]))
+    """The policy process's main loop, confined."""
+    confine(spec)
     torch.set_num_threads(1)
     try:
         server = Server(spec)
@@ -137,3 +170,13 @@ def serve(conn, spec: dict) -> None:
         except BaseException as e:  # the policy's own exception goes back with its traceback
             reply = _error(e)
         conn.send_bytes(wire.encode(reply))
+
+
+def main() -> None:
+    """``python -m ota_skill.submissions.worker FD``: read the spec from the connection on FD, then serve."""
+    conn = Connection(int(sys.argv[1]))
+    serve(conn, wire.decode(conn.recv_bytes()))
+
+
+if __name__ == "__main__":
+    main()
