@@ -187,6 +187,21 @@ def test_keyframe_accuracy_scores_every_layer_and_waypoint_group(ours_run):
         assert 0.0 <= out[key] <= 1.0, key
     assert 0.0 <= out["nbp/rotation_error_deg"] <= 180.0
     assert out["nbp/rotation"] < 1.0 or out["nbp/rotation_error_deg"] < 0.01
+    stack = load_policy(ours_run).stack  # the keyframe's own voxel centre is within half a voxel's diagonal
+    voxel_m = stack.config.roi_size / stack.nbp.layer_config.voxel_size
+    assert out["nbp/label_position_error_cm"] <= 100 * 3 ** 0.5 / 2 * voxel_m + 1e-3
+    assert out["nbp/position_error_cm"] >= 0.0
+
+
+def test_fit_scores_train_and_heldout_demos(ours_run):
+    from ota_skill.training.fit import FIT_SCORES, fit_scores
+    out = fit_scores(load_policy(ours_run), TASK, demos=2, heldout=1)
+    assert out["fit/train/transitions"] > 0 and out["fit/heldout/transitions"] > 0
+    for part in ("train", "heldout"):
+        for score in ("nbp/voxel_within_1", "nbp/rotation", "nbp/gripper", "nbv/voxel_within_1", "nbv/theta"):
+            assert 0.0 <= out[f"fit/{part}/{score}"] <= 1.0, (part, score)
+    assert 0.0 <= out["fit/heldout/nbp/would_execute"] <= 1.0 and "fit/train/nbp/would_execute" not in out
+    assert {k.split("/", 2)[2] for k in out} <= {*FIT_SCORES, "transitions"}
 
 
 class Kill(Exception):

@@ -9,12 +9,13 @@ from dataclasses import replace
 
 import numpy as np
 import torch
+from mani_skill.utils.structs.pose import Pose
 
 from ota_skill.agents import augment, losses
 from ota_skill.agents.discretise import discrete_euler_to_quaternion
 from ota_skill.agents.stack import TrainedPolicy
 from ota_skill.demos.storage import DEFAULT_ROOT
-from ota_skill.sim.executor import rotation_error
+from ota_skill.sim.executor import flip_about_tool_axis, rotation_error
 from ota_skill.training.demo_replay import augment_config, demo_episodes, demo_views
 from ota_skill.training.envs import make_env
 
@@ -26,13 +27,49 @@ def rotation_error_deg(bins: torch.Tensor, label_bins: torch.Tensor, resolution_
     return torch.rad2deg(rotation_error(q, r))
 
 
+def nbp_targets(stack, episode, plan, views, index: torch.Tensor, bins: torch.Tensor) -> torch.Tensor:
+    """World gripper targets (T, 8) of NBP voxels (T, 3) and bins (T, 4) chosen on a demo's planned rows, decoded in
+    the crop and frame those rows were built in and clamped into the workspace as `Stack.act` does."""
+    frames, fixed = episode.frames, None if stack.active else views.initial_view
+
+    def cameras(attr: str) -> torch.Tensor:
+        shown = [frames[augment.scene_frame(frames, getattr(t, attr), stack.active)] for t in plan]
+        return augment.frame_extra(shown, fixed)["camera"]
+
+    def label(attr: str) -> torch.Tensor:
+        return torch.from_numpy(np.stack([getattr(t, attr) for t in plan])).float()
+
+    _, _, centre = stack.encode_roi(label("roi_label"), label("view_label"), cameras("start"))
+    return stack.clamp_pose(stack.nbp.decode(index, bins, centre, cameras("view_frame")).cpu())
+
+
+def would_execute(env, episode, plan, targets: torch.Tensor) -> torch.Tensor:
+    """Whether each world target (T, 8) would be a valid action from its row's start state (T,): above the table
+    and solved by the executor's IK (the target or its symmetric twin), as `Executor.execute` decides before it
+    moves the arm."""
+    base = env.unwrapped
+    env.reset(seed=episode.seed)
+    ok = []
+    for t, target in zip(plan, targets):
+        base.set_state(torch.as_tensor(episode.frames[t.start].state)[None].to(base.device))
+        pose = Pose.create_from_pq(target[None, :3].to(base.device), target[None, 3:7].to(base.device))
+        q0 = base.agent.robot.get_qpos()
+        solved = [base.executor.solve_ik(p, q0)[1] for p in (pose, flip_about_tool_axis(pose))]
+        ok.append(bool((solved[0] | solved[1]).item()) and float(target[2]) >= base.executor.cfg.min_height)
+    return torch.tensor(ok)
+
+
 @torch.no_grad()
-def keyframe_accuracy(policy: TrainedPolicy, task: str, seeds: list[int], root=DEFAULT_ROOT) -> dict[str, float]:
+def keyframe_accuracy(policy: TrainedPolicy, task: str, seeds: list[int], root=DEFAULT_ROOT,
+                      execute: bool = False) -> dict[str, float]:
     """How often the greedy layers reproduce the keyframe actions of demos `seeds` (raw transitions, no jitter).
 
     NBP: its input is the post-NBV keyframe view cropped around the true target's depth-0 voxel; scored are
     the position voxel (exact and within one voxel per axis), each rotation bin, all three, the mean angle
-    between the chosen and the keyframe rotation (`nbp/rotation_error_deg`), and the gripper.
+    between the chosen and the keyframe rotation (`nbp/rotation_error_deg`), the gripper, and the distance of the
+    decoded world target from the keyframe's (`nbp/position_error_cm`, beside `nbp/label_position_error_cm`, the
+    distance of the keyframe's own voxel centre: the grid's floor). With `execute`, also whether each decoded
+    target would be a valid action from the keyframe's start state (`nbp/would_execute`: `would_execute`).
     Depth 0: the ROI voxel (exact / within one) and, with viewpoint heads, the viewpoint bins. Each score is
     also given apart for the final waypoint (`<layer>/final/<score>`, the rewarded transition) and the
     others (`<layer>/other/<score>`, reached by value only through bootstrapping), with their counts
@@ -40,12 +77,17 @@ def keyframe_accuracy(policy: TrainedPolicy, task: str, seeds: list[int], root=D
     """
     stack = policy.stack
     cfg = replace(stack.config, augmentation=False, roi_jitter=0.0, aux_rewards=False)
-    env = None if stack.active else make_env(task, cfg.camera_set)
-    views = None if env is None else demo_views(env, task, root)
+    env = make_env(task, cfg.camera_set) if execute or not stack.active else None
+    views = None if stack.active else demo_views(env, task, root)
     hits: dict[str, list[torch.Tensor]] = {}
     finals: list[torch.Tensor] = []
     probe = copy.copy(stack)
     probe.config = cfg
+    nbp_name = stack.nbp.layer_config.name
+
+    def add(key: str, value: torch.Tensor) -> None:
+        hits.setdefault(key, []).append(value)
+
     for ep in demo_episodes(task, len(seeds), root, first_seed=min(seeds)):
         if ep.seed not in seeds:
             continue
@@ -59,14 +101,22 @@ def keyframe_accuracy(policy: TrainedPolicy, task: str, seeds: list[int], root=D
             index = losses.argmax_voxel(q_map).cpu()
             bins = losses.argmax_heads(head_q, layer.layer_config.head_bins).cpu()
             label_index, label_bins = rows[k.voxel_index], rows[k.head_bins]
-            hits.setdefault(f"{n}/voxel", []).append((index == label_index).all(-1))
-            hits.setdefault(f"{n}/voxel_within_1", []).append(((index - label_index).abs() <= 1).all(-1))
-            for k, head in enumerate(layer.layer_config.head_names):
-                hits.setdefault(f"{n}/{head}", []).append(bins[:, k] == label_bins[:, k])
-            if n == stack.nbp.layer_config.name:
-                hits.setdefault(f"{n}/rotation", []).append((bins[:, :3] == label_bins[:, :3]).all(-1))
-                hits.setdefault(f"{n}/rotation_error_deg", []).append(
-                    rotation_error_deg(bins[:, :3], label_bins[:, :3], stack.nbp.config.rotation_resolution_deg))
+            add(f"{n}/voxel", (index == label_index).all(-1))
+            add(f"{n}/voxel_within_1", ((index - label_index).abs() <= 1).all(-1))
+            for h, head in enumerate(layer.layer_config.head_names):
+                add(f"{n}/{head}", bins[:, h] == label_bins[:, h])
+            if n != nbp_name:
+                continue
+            add(f"{n}/rotation", (bins[:, :3] == label_bins[:, :3]).all(-1))
+            add(f"{n}/rotation_error_deg",
+                rotation_error_deg(bins[:, :3], label_bins[:, :3], stack.nbp.config.rotation_resolution_deg))
+            truth = torch.from_numpy(np.stack([t.pose_label[:3] for t in plan])).float()
+            targets, floor = (nbp_targets(probe, ep, plan, views, i, b)
+                              for i, b in ((index, bins), (label_index, label_bins)))
+            add(f"{n}/position_error_cm", 100 * (targets[:, :3] - truth).norm(dim=-1))
+            add(f"{n}/label_position_error_cm", 100 * (floor[:, :3] - truth).norm(dim=-1))
+            if execute:
+                add(f"{n}/would_execute", would_execute(env, ep, plan, targets))
     if env is not None:
         env.close()
     final = torch.cat(finals)
