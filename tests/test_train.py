@@ -204,6 +204,16 @@ def test_fit_scores_train_and_heldout_demos(ours_run):
     assert {k.split("/", 2)[2] for k in out} <= {*FIT_SCORES, "transitions"}
 
 
+def test_fit_rows_at_the_eval_counts_leave_the_training_as_it_was(ours_run, tmp_path):
+    fit = replace(PROFILES["smoke"], fit_heldout=1, eval_at=(2,))
+    run = train(TASK, "ours", 0, fit, tmp_path / "fit", progress=False)
+    scored = [r for r in rows(run) if "fit/train/nbp/voxel_within_1" in r]
+    assert [r["update"] for r in scored] == [2, PROFILES["smoke"].overrides["updates"]]
+    assert all("fit/heldout/nbp/would_execute" in r for r in scored)
+    (with_fit, _), (without, _) = read_checkpoint(run), read_checkpoint(ours_run)
+    assert with_fit.keys() == without.keys() and all(torch.equal(with_fit[k], without[k]) for k in without)
+
+
 class Kill(Exception):
     """Stands in for a kill signal."""
 

@@ -43,6 +43,10 @@ class Profile:
     eval_at: tuple[int, ...] = ()
     """Update counts before the last at which a benchmark run is also evaluated, one results row each (its
     checkpoint kept there as `agents.checkpoint.kept_checkpoint`): how a method grows with compute."""
+    fit_heldout: int = 0
+    """Held-out demos (the seeds after the training demos') a run's fit is also scored on: at its `eval_at` counts
+    and its last update it scores its training demos and these (`training.fit.fit_scores`), one ``fit/...``
+    metrics row each (0: no fit scores)."""
     seconds_per_run: float = 6 * 3600
     """Wall time of one benchmark run on one worker (train + evaluate one task, method and seed; `bench`
     multiplies it by the runs it plans) (s): quick's the mean of its grid (192 runs, 365 min of sittings on 2 Ray

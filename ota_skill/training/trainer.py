@@ -13,6 +13,9 @@ docs/method.md sections 2 and 7-8; YARR's `PyTorchTrainRunner` made synchronous)
    transitions. Soft target updates happen inside every layer update.
 4. Every `checkpoint_every` updates write `checkpoint.safetensors` atomically (`agents.checkpoint`: both layers
    with target nets and Adam state, the torch RNG, and in its metadata the counters and numpy RNG states).
+5. Where the profile asks (`Profile.fit_heldout`), at its `eval_at` counts and the last update score how the greedy
+   layers fit the training demos and held-out ones (`training.fit.fit_scores`), one ``fit/...`` metrics row each;
+   this reads the weights only, so the run trains as it would without it.
 
 A run directory holds `config.json` (`training.config.run_config`: the resolved method config, task, seed, profile),
 the checkpoint, `metrics.jsonl` (`training.log`: one JSON object per log row: `update`, `episode`, `losses/...`,
@@ -44,13 +47,14 @@ from ota_skill.agents.checkpoint import CHECKPOINT, kept_checkpoint, read_checkp
 from ota_skill.agents.methods import MethodConfig
 from ota_skill.agents.online import OnlineRunner
 from ota_skill.agents.replay import PrioritizedReplayBuffer
-from ota_skill.agents.stack import Stack, default_device
+from ota_skill.agents.stack import Stack, TrainedPolicy, default_device
 from ota_skill.demos.storage import DEFAULT_ROOT
 from ota_skill.names import RUNS_ROOT
 from ota_skill.names import run_dir as run_directory
 from ota_skill.training.config import resolve, run_config
 from ota_skill.training.demo_replay import demo_episodes, demo_views, fill_demos
 from ota_skill.training.envs import make_env
+from ota_skill.training.fit import fit_scores
 from ota_skill.training.log import MetricsLog, wandb_run
 from ota_skill.training.profiles import Profile, get_profile
 from ota_skill.utils.files import atomic_write_text
@@ -108,12 +112,14 @@ class Trainer:
                                               cfg.replay_beta, rng=replay_rng)
         self.counters = Counters()
         self.env = self.online_env = self.runner = self.log = self.bar = None
+        self.task, self.demo_root = "", DEFAULT_ROOT
         self.clock = time.time()
 
     def fill(self, task: str, episodes: list, demo_rng: np.random.Generator, demo_root=DEFAULT_ROOT) -> None:
         """Open the envs (one renders what fixed cameras see of the demos, cached beside them (`demos.views`),
         and, at the profile's `num_envs` 1, runs the online episodes; more envs get their own) and add the demo
         transitions."""
+        self.task, self.demo_root = task, demo_root
         n = self.prof.num_envs
         if (self.cfg.online and n == 1) or not self.cfg.active:
             self.env = make_env(task, self.cfg.camera_set)
@@ -197,7 +203,15 @@ class Trainer:
             save_checkpoint(self.run_dir, state, asdict(c), self.replay_rng)
             if keep:
                 save_checkpoint(self.run_dir, state, asdict(c), self.replay_rng, kept_checkpoint(c.updates))
+            if self.prof.fit_heldout and (keep or c.finished):
+                self.log_fit()
             self._event("checkpoint")
+
+    def log_fit(self) -> None:
+        """A metrics row of how the greedy layers fit the training demos and held-out ones (`fit.fit_scores`)."""
+        began = time.time()
+        scores = fit_scores(TrainedPolicy(self.stack), self.task, self.cfg.demos, self.demo_root, self.prof.fit_heldout)
+        self.log.write({"update": self.counters.updates, **scores, "fit/seconds": time.time() - began})
 
     def _event(self, event: str) -> None:
         """Tell the caller's callback (which may raise to stop the run)."""
