@@ -1,4 +1,5 @@
-"""``python3 -m ota_skill.submissions``: validate a submission folder, or export a trained run as one."""
+"""``python3 -m ota_skill.submissions``: validate a submission folder, report on it as a pull request's check does,
+or export a trained run as one."""
 
 from __future__ import annotations
 
@@ -18,11 +19,11 @@ def _limits(args):
 
 
 def parser() -> argparse.ArgumentParser:
-    """The command line: `validate` and `export` (light: torch and the simulator load after parsing)."""
+    """The command line: `validate`, `report` and `export` (light: torch and the simulator load after parsing)."""
     p = argparse.ArgumentParser(prog=prog("ota_skill.submissions"),
                                 description="Check a community submission, or package a trained run as one "
                                             "(docs/leaderboard.md, 'Submitting a policy').")
-    sub = p.add_subparsers(dest="command", required=True, metavar="{validate,export}")
+    sub = p.add_subparsers(dest="command", required=True, metavar="{validate,report,export}")
     v = sub.add_parser("validate", help="check a submission folder: manifest, weights, and one reset / observe / "
                                         "act on each declared task; exits 1 on any problem",
                        description="Check a submission folder without evaluating it; exits 1 on any problem.")
@@ -32,6 +33,14 @@ def parser() -> argparse.ArgumentParser:
     v.add_argument("--episode-seconds", type=float,
                    help="per-episode time limit in s (default: Limits.episode_seconds, 600)")
     v.add_argument("--memory-gb", type=float, help="policy process memory cap in GiB (default: Limits.memory_gb, 8)")
+    r = sub.add_parser("report", help="validate, then smoke-evaluate each declared task (1 episode, public seeds) "
+                                      "through the isolated process, as Markdown; exits 1 where invalid",
+                       description="The pull request's check of a submission folder, as Markdown (nothing is "
+                                   "written to results.csv); exits 1 where it is invalid.")
+    r.add_argument("folder", type=Path, help="the submission folder (with submission.json)")
+    r.add_argument("--tasks", help="comma-separated tasks (default: every task it declares)")
+    r.add_argument("--episodes", type=int, default=1, help="smoke episodes per task (default %(default)s)")
+    r.add_argument("--out", type=Path, help="write the Markdown here (default: print it)")
     e = sub.add_parser("export", help="package a trained run directory as a non-privileged submission folder",
                        description=f"Package a trained run ({RUNS_ROOT}/{RUN_LAYOUT}) as a submission.")
     e.add_argument("run_dir", type=Path, help="a run directory that ota_skill.train wrote")
@@ -54,8 +63,26 @@ def main(argv: list[str] | None = None) -> int:
         report = validate(args.folder, args.tasks.split(",") if args.tasks else None, limits)
         print(report.text())
         return 0 if report.ok else 1
+    if args.command == "report":
+        return _report(args)
     from ota_skill.submissions.errors import SubmissionError
     return run_command("export", SubmissionError, lambda: _export(args))
+
+
+def _report(args) -> int:
+    """Write or print the pull request's report on the folder; 0 where valid, 1 where not."""
+    from ota_skill.submissions.report import pr_report
+    if args.episodes < 1:
+        print("report: --episodes must be >= 1", file=sys.stderr)
+        return ERROR_EXIT
+    report = pr_report(args.folder, args.tasks.split(",") if args.tasks else None, args.episodes)
+    if args.out is None:
+        print(report.markdown, end="")
+    else:
+        args.out.parent.mkdir(parents=True, exist_ok=True)
+        args.out.write_text(report.markdown)
+        print(f"{args.folder}: {report.verdict}; wrote {args.out}")
+    return 0 if report.ok else 1
 
 
 def _export(args) -> int:
