@@ -73,3 +73,61 @@ def test_no_changed_folder_reports_so_and_passes(tmp_path):
     assert done.returncode == 0, done.stderr
     assert (tmp_path / "verdict").read_text().strip() == "valid"
     assert "No submission folder" in (tmp_path / "report.md").read_text()
+
+
+FAKE_GH = """#!/usr/bin/env bash
+# records each call; lists the comment $FAKE_EXISTING (if set) as the report's
+echo "gh $*" >> "$FAKE_LOG"
+for a in "$@"; do [[ $a == body=@* ]] && cat "${a#body=@}" >> "$FAKE_LOG"; done
+[[ $* == *--paginate* && -n ${FAKE_EXISTING:-} ]] && echo "$FAKE_EXISTING"
+exit 0
+"""
+"""A stand-in for the gh command: what `comment_submission.sh` asks of GitHub, written to $FAKE_LOG."""
+
+
+def _comment(tmp: Path, pr: str, verdict: str, existing: str = "") -> tuple[int, str]:
+    """Run comment_submission.sh on an artifact of `pr`, `verdict` and a report, with the fake gh; (status, log)."""
+    (tmp / "gh").write_text(FAKE_GH)
+    (tmp / "gh").chmod(0o755)
+    art = tmp / "artifact"
+    art.mkdir(exist_ok=True)
+    (art / "pr-number").write_text(pr + "\n")
+    (art / "verdict").write_text(verdict + "\n")
+    (art / "report.md").write_text("## Submission `x`: " + verdict + "\n")
+    log = tmp / "log"
+    log.write_text("")
+    env = {**os.environ, "GH": str(tmp / "gh"), "GH_REPO": "o/r", "FAKE_LOG": str(log), "FAKE_EXISTING": existing}
+    done = subprocess.run(["bash", str(ROOT / "scripts" / "comment_submission.sh"), str(art)], env=env,
+                          capture_output=True, text=True, timeout=60)
+    return done.returncode, log.read_text()
+
+
+def test_the_comment_is_posted_once_then_updated_with_its_label(tmp_path):
+    status, log = _comment(tmp_path, "7", "valid")
+    assert status == 0
+    assert "gh api -X POST repos/o/r/issues/7/comments" in log and "<!-- ota-submission-report -->" in log
+    assert "--add-label submission-valid --remove-label submission-invalid" in log
+    status, log = _comment(tmp_path, "7", "invalid", existing="42")
+    assert status == 0
+    assert "gh api -X PATCH repos/o/r/issues/comments/42" in log and "POST" not in log
+    assert "--add-label submission-invalid --remove-label submission-valid" in log
+
+
+def test_the_comment_refuses_an_artifact_that_names_no_pull_request_number(tmp_path):
+    status, log = _comment(tmp_path, "7; echo pwned", "valid")
+    assert status == 1 and "pwned" not in log and "POST" not in log
+    status, log = _comment(tmp_path, "8", "valid; rm -rf /")
+    assert status == 0 and "--add-label submission-invalid" in log
+
+
+@pytest.mark.parametrize(("name", "salt", "error"), [
+    ("scripted_waypoints", "", "OTA_HIDDEN_SEED_SALT is not set"),
+    ("../results.csv", "s", "bad submission name"),
+    ("no_such_submission", "s", "no leaderboard/submissions/no_such_submission/submission.json"),
+])
+def test_the_hidden_seed_evaluation_refuses_before_running_anything(name, salt, error):
+    env = {k: v for k, v in os.environ.items() if k != "OTA_HIDDEN_SEED_SALT"} | ({"OTA_HIDDEN_SEED_SALT": salt}
+                                                                                  if salt else {})
+    done = subprocess.run(["bash", str(ROOT / "scripts" / "evaluate_hidden.sh"), name], cwd=ROOT, env=env,
+                          capture_output=True, text=True, timeout=60)
+    assert done.returncode == 2 and error in done.stderr

@@ -10,6 +10,7 @@ from urllib.parse import parse_qs, unquote, urlparse
 
 import pytest
 
+from ota_skill.leaderboard.cli import main
 from ota_skill.leaderboard.site.browser import BrowserError, chromium
 from ota_skill.leaderboard.site.build import build_site
 from ota_skill.leaderboard.site.runs import site_runs
@@ -24,10 +25,10 @@ BUILD_SECONDS = 60
 
 @pytest.fixture(scope="module")
 def site(tmp_path_factory) -> Path:
-    """The site of the committed data, built once (and timed)."""
+    """The site of the committed data, built once (and timed) by the command pages.yml runs."""
     out = tmp_path_factory.mktemp("site") / "site"
     start = time.perf_counter()
-    build_site(RESULTS, out)
+    assert main(["--results", str(RESULTS), "--site", str(out)]) == 0
     seconds = time.perf_counter() - start
     assert seconds < BUILD_SECONDS, f"the site took {seconds:.0f} s to build"
     return out
