@@ -10,7 +10,10 @@ modules, each with one job:
 - `guard`: safetensors weights only, no unpickling while the code loads;
 - `contract`: what a policy sees (`visible`) and what it must return (`Contract`);
 - `wire`: the pickle-free messages between the evaluator and the policy process;
-- `worker` / `remote`: the policy in its own process (`RemotePolicy`) under time and memory `Limits`;
+- `sandbox` / `process`: the policy process's bubblewrap sandbox and allow-listed environment, and starting the
+  worker in it (`PolicyProcess`);
+- `worker` / `remote`: the policy in its own process (`RemotePolicy`) under time, memory, CPU, process and file
+  `Limits`;
 - `validate`: one reset / observe / act per declared task, as a report;
 - `seeds`: the public or a hidden evaluation seed set;
 - `evaluation`: the benchmark protocol on a submission, with progress and resume;
