@@ -85,7 +85,7 @@ def test_the_build_is_deterministic(site, tmp_path):
     assert [p for p in ours if (site / p).read_bytes() != (again / p).read_bytes()] == []
 
 
-def test_index_loads_with_no_error_and_no_network(site, browser):
+def test_index_loads_with_no_error_and_no_network(browser, site):
     watched = Watched(browser)
     watched.open(_url(site, "index.html"))
     assert watched.problems == []
@@ -113,7 +113,7 @@ def _column(page, table: str, column: int) -> list[float]:
         .map(b => parseFloat(b.rows[0].cells[{column}].dataset.value))""")
 
 
-def test_sorting_by_sr_reorders_rows_by_value_and_keeps_it_in_the_url(site, browser):
+def test_sorting_by_sr_reorders_rows_by_value_and_keeps_it_in_the_url(browser, site):
     watched = Watched(browser)
     watched.open(_url(site, "index.html"))
     page = watched.page
@@ -132,7 +132,7 @@ def test_sorting_by_sr_reorders_rows_by_value_and_keeps_it_in_the_url(site, brow
     assert watched.problems == []
 
 
-def test_a_filter_hides_the_privileged_block_and_the_url_keeps_it(site, browser):
+def test_a_filter_hides_the_privileged_block_and_the_url_keeps_it(browser, site):
     watched = Watched(browser)
     watched.open(_url(site, "index.html"))
     page = watched.page
@@ -152,7 +152,7 @@ def test_a_filter_hides_the_privileged_block_and_the_url_keeps_it(site, browser)
     assert watched.problems == []
 
 
-def test_every_link_and_image_on_every_page_resolves(site, browser):
+def test_every_link_and_image_on_every_page_resolves(browser, site):
     watched = Watched(browser)
     pages = sorted(site.glob("*.html"))
     assert len(pages) > 5
@@ -172,7 +172,7 @@ def test_every_link_and_image_on_every_page_resolves(site, browser):
     assert watched.problems == []
 
 
-def test_a_submission_page_shows_its_manifest(site, browser):
+def test_a_submission_page_shows_its_manifest(browser, site):
     watched = Watched(browser)
     for manifest_path in sorted(SUBMISSIONS.glob(f"*/{MANIFEST}")):
         manifest = json.loads(manifest_path.read_text())
@@ -185,7 +185,7 @@ def test_a_submission_page_shows_its_manifest(site, browser):
     assert watched.problems == []
 
 
-def test_the_theme_button_switches_light_and_dark_and_keeps_the_choice(site, browser):
+def test_the_theme_button_switches_light_and_dark_and_keeps_the_choice(browser, site):
     watched = Watched(browser)
     watched.open(_url(site, "index.html"))
     page = watched.page
