@@ -36,7 +36,9 @@ else
 fi
 
 other=$([ "$verdict" = valid ] && echo invalid || echo valid)
-"$GH" label create "submission-$verdict" --repo "$GH_REPO" --force \
-  --color "$([ "$verdict" = valid ] && echo 2da44e || echo d1242f)" --description "the submission check's verdict"
+for label in valid:2da44e invalid:d1242f; do  # both exist before one is removed
+  "$GH" label create "submission-${label%:*}" --repo "$GH_REPO" --force --color "${label#*:}" \
+    --description "the submission check's verdict" > /dev/null
+done
 "$GH" pr edit "$pr" --repo "$GH_REPO" --add-label "submission-$verdict" --remove-label "submission-$other"
 echo "comment_submission: #$pr $verdict"
