@@ -28,7 +28,7 @@ SUBMISSIONS = "submissions"
 """The submissions' folders, beside the results file: their manifests say what each observes."""
 
 
-def _grids(results_csv: Path, grids: Sequence[str | Path] | None) -> list[tuple[str, Path, object, dict]]:
+def grid_results(results_csv: Path, grids: Sequence[str | Path] | None) -> list[tuple[str, Path, object, dict]]:
     """(title, file as named, rows, records) of each grid file; `None`: the `GRIDS` that exist."""
     root = results_csv.resolve().parent.parent
     named = [Path(g) for g in GRIDS if (root / g).exists()] if grids is None else [Path(g) for g in grids]
@@ -57,7 +57,7 @@ def render(results_csv: str | Path, out_dir: str | Path, viewpoints_csv: str | P
     vp_path = Path(viewpoints_csv) if viewpoints_csv else results_csv.parent / "viewpoints.csv"
     vp = read_viewpoints(vp_path) if vp_path.exists() else None
     submissions = results_csv.parent / SUBMISSIONS
-    grid_rows = _grids(results_csv, grids)
+    grid_rows = grid_results(results_csv, grids)
     parts, written = ["# Leaderboard", LEGEND], []
     for profile in reversed(PROFILES):
         rows = df[df.profile == profile]

@@ -22,7 +22,7 @@ import pandas as pd
 from ota_skill.evaluation.episodes import FOLDER as EPISODES
 from ota_skill.leaderboard.blocks import HIDDEN_SUFFIX
 from ota_skill.leaderboard.compute import compute_points, compute_section
-from ota_skill.leaderboard.generate import _grids
+from ota_skill.leaderboard.generate import grid_results
 from ota_skill.leaderboard.legend import LEGEND
 from ota_skill.leaderboard.schema import PROFILES, RESULTS_SCHEMA, VIEWPOINTS_SCHEMA, LeaderboardError, schema_markdown
 from ota_skill.leaderboard.sections import profile_section
@@ -117,7 +117,7 @@ class _Site:
 
     def index(self) -> Page:
         """Each profile's tables, then the submissions."""
-        grids = _grids(self.results_csv, None)
+        grids = grid_results(self.results_csv, None)
         chapters = []
         for profile in self.profiles:
             rows = self.df[self.df.profile == profile]
