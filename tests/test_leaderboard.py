@@ -12,6 +12,7 @@ import pytest
 from ota_skill import leaderboard as lb
 from ota_skill.evaluation import episodes
 from ota_skill.evaluation.metrics import LOOKING, METRICS, EpisodeRecord, summarise
+from ota_skill.leaderboard.schema import FIT
 from ota_skill.names import KNOWN_METHODS, TASKS
 
 CODE_VERSION = "0123456789ab.ba9876543210"
@@ -160,16 +161,31 @@ def test_a_schema_1_file_is_read_and_its_rows_kept_verbatim_when_upgraded(tmp_pa
 def test_a_schema_2_file_is_read_with_the_looking_columns_empty_and_upgraded(tmp_path):
     path = tmp_path / "results.csv"
     lb.upsert_rows(path, [row(), row(seed=1)])
-    old = pd.read_csv(path, dtype=str, keep_default_na=False).drop(columns=list(LOOKING))
+    old = pd.read_csv(path, dtype=str, keep_default_na=False).drop(columns=list(LOOKING + FIT))
     assert tuple(old.columns) == lb.RESULTS_LAYOUTS[2]
     old.to_csv(path, index=False)
     kept = [ln for ln in lines(path)[1:] if "__1," in ln]
     assert lb.read_results(path).views.isna().all()
     lb.upsert_rows(path, [row(seed=0, views=4.0)])
-    assert lines(path)[0].split(",") == list(lb.RESULTS_LAYOUTS[3])
+    assert lines(path)[0].split(",") == list(lb.RESULTS_LAYOUTS[lb.RESULTS_SCHEMA_VERSION])
     new = lb.read_results(path)
     assert new.views.tolist()[0] == 4.0 and math.isnan(new.views.tolist()[1])
     assert len(kept) == 1 and lb.read_results(path).seed.tolist() == [0, 1]
+
+
+def test_a_schema_3_file_is_read_with_the_fit_columns_empty_and_upgraded(tmp_path):
+    path = tmp_path / "results.csv"
+    lb.upsert_rows(path, [row(), row(seed=1)])
+    old = pd.read_csv(path, dtype=str, keep_default_na=False).drop(columns=list(FIT))
+    assert tuple(old.columns) == lb.RESULTS_LAYOUTS[3]
+    old.to_csv(path, index=False)
+    assert lb.read_results(path).fit_train.isna().all()
+    lb.upsert_rows(path, [row(seed=0, fit_train=0.9, fit_heldout=0.8)])
+    assert lines(path)[0].split(",") == list(lb.RESULTS_LAYOUTS[4])
+    new = lb.read_results(path)
+    assert new.fit_train.tolist()[0] == 0.9 and math.isnan(new.fit_heldout.tolist()[1])
+    with pytest.raises(lb.LeaderboardError):
+        lb.upsert_rows(path, [row(seed=2, fit_train=1.5)])
 
 
 def test_result_row_needs_every_metric():
@@ -216,7 +232,7 @@ def test_truncated_row_is_reported(tmp_path):
     lb.upsert_rows(path, [row(), row(seed=1)])
     text = path.read_text()
     path.write_text(text[: text.rindex(",ours__")])  # the last row loses its trailing fields
-    with pytest.raises(lb.LeaderboardError, match="row 2 has 26 fields, the header 29"):
+    with pytest.raises(lb.LeaderboardError, match="row 2 has 28 fields, the header 31"):
         lb.read_results(path)
 
 

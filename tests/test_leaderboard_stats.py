@@ -167,8 +167,17 @@ def test_rows_of_one_run_at_several_update_counts_coexist_and_make_the_compute_t
     assert table[3].startswith("| Ours (active) | `quick` | 0.10 [") and "0.60 [" in table[3]
     assert "3200 updates · 30 demos" in section(md, "Table I")  # the tables show the end of training
     data = pd.read_csv(results.parent / "figures" / "compute.csv")
-    assert list(data.columns) == ["method", "profile", "updates", "source", "tasks", "seeds", "sr", "low", "high"]
+    assert list(data.columns) == ["method", "profile", "updates", "source", "tasks", "seeds", "sr", "low", "high",
+                                  "fit_train", "fit_heldout"]
     assert (results.parent / "figures" / "compute.png").exists()
+    assert "fit " not in compute  # no row scored its fit
+    fits = (("open_drawer", 0.9, 0.7), ("press_switch", 1.0, 0.8))
+    lb.upsert_rows(results, [row(method="ours", task=t, sr=0.5, updates=3200, run_id=f"fit{t[:3]}", fit_train=ft,
+                                 fit_heldout=fh) for t, ft, fh in fits])
+    compute = lb.render(results, results.parent).read_text().split("## How each method grows with compute", 1)[1]
+    ours = next(r for r in compute.splitlines() if r.startswith("| Ours (active) | `quick`"))
+    assert ours.split(" | ")[4].endswith("(2×1); fit 0.95/0.75") and "; fit" not in ours.split(" | ")[2]
+    assert "`fit a/b`" in compute
 
 
 def test_the_docs_standard_compute_table_is_the_compute_section_at_standard(tmp_path):

@@ -210,6 +210,10 @@ def test_fit_rows_at_the_eval_counts_leave_the_training_as_it_was(ours_run, tmp_
     scored = [r for r in rows(run) if "fit/train/nbp/voxel_within_1" in r]
     assert [r["update"] for r in scored] == [2, PROFILES["smoke"].overrides["updates"]]
     assert all("fit/heldout/nbp/would_execute" in r for r in scored)
+    from ota_skill.training.fit import logged_fit  # what a results row's fit columns read
+    assert logged_fit(run, 2) == {"fit_train": scored[0]["fit/train/nbp/voxel_within_1"],
+                                  "fit_heldout": scored[0]["fit/heldout/nbp/voxel_within_1"]}
+    assert logged_fit(run, 3) == {} and logged_fit(ours_run, 2) == {}
     (with_fit, _), (without, _) = read_checkpoint(run), read_checkpoint(ours_run)
     assert with_fit.keys() == without.keys() and all(torch.equal(with_fit[k], without[k]) for k in without)
 

@@ -38,6 +38,7 @@ from ota_skill.names import KNOWN_METHODS, METHODS, TASKS
 from ota_skill.names import run_dir as run_directory
 from ota_skill.training.config import resolve, run_config
 from ota_skill.training.demo_replay import demo_store
+from ota_skill.training.fit import logged_fit
 from ota_skill.training.profiles import get_profile
 from ota_skill.training.trainer import train
 from ota_skill.versions import row_version
@@ -157,7 +158,8 @@ def execute(run: Run, runs_root: str, use_wandb: bool = False,
                            num_envs=get_profile(run.profile).num_envs)
         rows.append(leaderboard.result_row(summarise(records), episodes=run.episodes, updates=policy.meta["updates"],
                                            demos=resolve(run.method, run.profile).demos, device=device_name(),
-                                           run_id=run.run_id(updates), code_version=run.code_version(), **key))
+                                           run_id=run.run_id(updates), code_version=run.code_version(),
+                                           fit=logged_fit(run_dir, policy.meta["updates"]), **key))
         recorded.append((records, policy.camera_set))
     return rows, leaderboard.viewpoint_rows(records, **key), recorded
 
@@ -182,11 +184,13 @@ average)."""
 
 
 def missing_demos(runs: list[Run], root=DEFAULT_ROOT) -> dict[str, int]:
-    """Per task of `runs` whose demo cache lacks some of the seeds its runs train on, how many seeds its runs take
-    (`record_demos` records the missing ones before the runs, so no two runs record the same demos)."""
+    """Per task of `runs` whose demo cache lacks some of the seeds its runs train on or score their fit on
+    (`Profile.fit_heldout`), how many seeds its runs take (`record_demos` records the missing ones before the runs,
+    so no two runs record the same demos)."""
     need: dict[str, int] = {}
     for run in runs:
-        need[run.task] = max(need.get(run.task, 0), resolve(run.method, run.profile).demos)
+        seeds = resolve(run.method, run.profile).demos + get_profile(run.profile).fit_heldout
+        need[run.task] = max(need.get(run.task, 0), seeds)
     return {task: n for task, n in need.items() if not all(demo_store(task, root).has(s) for s in range(n))}
 
 

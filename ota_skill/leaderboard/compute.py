@@ -20,8 +20,10 @@ from ota_skill.names import METHODS
 
 PAPER_UPDATES = 40_000
 """The paper's training updates (its released setting, `baselines/ours.json`), where its values are marked."""
-POINT_COLUMNS = ("method", "profile", "updates", "source", "tasks", "seeds", "sr", "low", "high")
-"""Columns of the compute points (`compute_points`, the figure's data)."""
+POINT_COLUMNS = ("method", "profile", "updates", "source", "tasks", "seeds", "sr", "low", "high", "fit_train",
+                 "fit_heldout")
+"""Columns of the compute points (`compute_points`, the figure's data); the fit columns are the means of the rows'
+(`schema.FIT`), NaN where no row scored its fit."""
 
 
 def main_rows(df: pd.DataFrame) -> pd.DataFrame:
@@ -32,28 +34,33 @@ def main_rows(df: pd.DataFrame) -> pd.DataFrame:
 
 def compute_points(df: pd.DataFrame, records: dict[str, list[EpisodeRecord]]) -> pd.DataFrame:
     """One point per (method, profile, update count) of the project's methods (mean SR over the tasks with rows
-    at that count, its stratified bootstrap interval), then the paper's at `PAPER_UPDATES`; `POINT_COLUMNS`."""
+    at that count, its stratified bootstrap interval, the mean fit), then the paper's at `PAPER_UPDATES`;
+    `POINT_COLUMNS`."""
     own = df[~df.submission & df.method.isin(METHODS)]
     out = []
     for method in METHODS:
         for profile in PROFILES:
             runs = own[(own.method == method) & (own.profile == profile)]
             for updates in sorted(runs.updates.unique()):
-                cells = method_cells(runs[runs.updates == updates], method, False, "sr", records)
+                at = runs[runs.updates == updates]
+                cells = method_cells(at, method, False, "sr", records)
                 agg = aggregate(cells, interval_name(method, False, profile, "sr", cells))
                 low, high = agg.mean_interval or (float("nan"), float("nan"))
                 seeds = "/".join(str(n) for n in sorted({len(c.episodes) for c in cells.values()}))
-                out.append((method, profile, int(updates), "measured", len(cells), seeds, agg.mean, low, high))
+                out.append((method, profile, int(updates), "measured", len(cells), seeds, agg.mean, low, high,
+                            at.fit_train.mean(), at.fit_heldout.mean()))
         if method in PAPER["sr"] and (own.method == method).any():
             mean, _ = PAPER["sr"][method]["avg"]
-            out.append((method, "paper", PAPER_UPDATES, "paper", 8, "3", mean, float("nan"), float("nan")))
+            out.append((method, "paper", PAPER_UPDATES, "paper", 8, "3", mean, *[float("nan")] * 4))
     return pd.DataFrame(out, columns=list(POINT_COLUMNS))
 
 
 def _point_text(p) -> str:
-    """`mean [low, high] (tasks×seeds)`; the bare mean where there is no interval."""
+    """`mean [low, high] (tasks×seeds)`, the bare mean where there is no interval; then `fit train/held-out` where
+    the rows scored it."""
     interval = "" if pd.isna(p.low) else f" [{p.low:.2f}, {p.high:.2f}]"
-    return f"{p.sr:.2f}{interval} ({p.tasks}×{p.seeds})"
+    fit = "" if pd.isna(p.fit_train) else f"; fit {p.fit_train:.2f}/{p.fit_heldout:.2f}"
+    return f"{p.sr:.2f}{interval} ({p.tasks}×{p.seeds}){fit}"
 
 
 def compute_table(points: pd.DataFrame) -> str:
@@ -78,5 +85,10 @@ def compute_section(points: pd.DataFrame, figure: str | None) -> str:
             "Mean SR over the tasks with rows at each update count, with its 95% stratified bootstrap interval "
             "(tasks×seeds per task), per method and profile: a profile's runs evaluated at several update counts "
             "(their checkpoints) give a curve; the last column is the paper's mean over its 8 tasks "
-            f"({paper_budget()}).\n\n{compute_table(points)}")
+            f"({paper_budget()}).")
+    if points.fit_train.notna().any():
+        text += (" Beside a mean SR, `fit a/b`: the mean share of the NBP layer's keyframe targets within one voxel "
+                 "of the demo's on the runs' own training demos (a) and on held-out demos (b), at those updates "
+                 "(`training.fit`).")
+    text += f"\n\n{compute_table(points)}"
     return text + (f"\n\n![compute]({figure})" if figure else "")

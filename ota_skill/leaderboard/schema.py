@@ -92,6 +92,21 @@ def _looking_columns() -> tuple[Column, ...]:
                  for m, (text, lo, hi) in spec.items())
 
 
+FIT: tuple[str, ...] = ("fit_train", "fit_heldout")
+"""The fit columns (schema 4): how the NBP layer fits the run's training demos and held-out demos."""
+
+
+def _fit_columns() -> tuple[Column, ...]:
+    """The `FIT` columns: empty where the run scored no fit (schemas 1-3, a profile without fit scores, a
+    submission)."""
+    part = {"fit_train": "its own training demos", "fit_heldout": "held-out demos (the seeds after the training ones)"}
+    return tuple(Column(name, "float", f"share of the NBP layer's greedy keyframe targets within one voxel of the "
+                        f"demo's on {text}, at this row's updates (`training.fit.fit_scores`)", low=0, high=1,
+                        nullable=True, rule="empty in rows of schemas 1-3, of a profile without fit scores "
+                                            "(`Profile.fit_heldout` 0) and of a submission")
+                 for name, text in part.items())
+
+
 _KEY_COLUMNS = (
     Column("method", "str", "method (display names: `names.paper_name`)",
            rule="one of `names.KNOWN_METHODS`; a submission: its own name of letters, digits, `_.-`"),
@@ -105,6 +120,7 @@ RESULTS_SCHEMA: tuple[Column, ...] = _KEY_COLUMNS + (
     Column("episodes", "int", "evaluation episodes behind the metrics", low=1),
     *_metric_columns(),
     *_looking_columns(),
+    *_fit_columns(),
     Column("updates", "int", "training updates (gradient steps) of the weights evaluated; part of the key, so a run's "
                              "checkpoints have rows of their own (0: a submission, whose training is not recorded)",
            low=0),
@@ -123,12 +139,13 @@ RESULTS_SCHEMA: tuple[Column, ...] = _KEY_COLUMNS + (
 )
 """Columns of `results.csv`, in file order."""
 
-RESULTS_SCHEMA_VERSION = 3
+RESULTS_SCHEMA_VERSION = 4
 """Layout of `results.csv`: 1 = before `code_version`, 2 = before the `metrics.LOOKING` columns, 3 = now."""
 
 RESULTS_LAYOUTS: dict[int, tuple[str, ...]] = {
-    1: tuple(c.name for c in RESULTS_SCHEMA if c.name != "code_version" and c.name not in LOOKING),
-    2: tuple(c.name for c in RESULTS_SCHEMA if c.name not in LOOKING),
+    1: tuple(c.name for c in RESULTS_SCHEMA if c.name != "code_version" and c.name not in LOOKING + FIT),
+    2: tuple(c.name for c in RESULTS_SCHEMA if c.name not in LOOKING + FIT),
+    3: tuple(c.name for c in RESULTS_SCHEMA if c.name not in FIT),
     RESULTS_SCHEMA_VERSION: tuple(c.name for c in RESULTS_SCHEMA),
 }
 """Header of each `results.csv` schema version that is still read."""

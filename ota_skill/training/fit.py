@@ -11,7 +11,9 @@ the gripper state, the executor's status, whether the task's objects moved and w
 
 from __future__ import annotations
 
+import json
 import math
+from pathlib import Path
 
 import pandas as pd
 import torch
@@ -43,6 +45,18 @@ def fit_scores(policy: TrainedPolicy, task: str, demos: int, root=DEFAULT_ROOT, 
         out |= {f"fit/{part}/{k}": scores[k] for k in FIT_SCORES if k in scores}
         out[f"fit/{part}/transitions"] = scores["transitions"]
     return out
+
+
+def logged_fit(run_dir: str | Path, updates: int) -> dict[str, float]:
+    """The results row's fit columns (`leaderboard.schema.FIT`) from a run's ``fit/...`` metrics row at `updates`:
+    NBP within one voxel on the training and the held-out demos (empty: the run scored none there)."""
+    path = Path(run_dir) / "metrics.jsonl"
+    rows = [json.loads(x) for x in path.read_text().splitlines() if x.strip()] if path.exists() else []
+    scored = [r for r in rows if r.get("update") == updates and "fit/train/nbp/voxel_within_1" in r]
+    if not scored:
+        return {}
+    row = scored[-1]
+    return {"fit_train": row["fit/train/nbp/voxel_within_1"], "fit_heldout": row.get("fit/heldout/nbp/voxel_within_1")}
 
 
 def _turn(target: torch.Tensor, keyframe: torch.Tensor) -> float:
