@@ -11,7 +11,7 @@ from urllib.parse import parse_qs, unquote, urlparse
 import pytest
 
 from ota_skill.leaderboard.cli import main
-from ota_skill.leaderboard.site.browser import BrowserError, chromium
+from ota_skill.leaderboard.site.browser import SCREEN, BrowserError, chromium
 from ota_skill.leaderboard.site.build import build_site
 from ota_skill.leaderboard.site.runs import site_runs
 from ota_skill.leaderboard.store import read_results
@@ -196,3 +196,9 @@ def test_the_theme_button_switches_light_and_dark_and_keeps_the_choice(browser, 
     page.reload(wait_until="load")
     assert page.get_attribute("html", "data-theme") == "dark"
     assert watched.problems == []
+
+
+def test_the_committed_screenshot_is_the_commands_picture():
+    png = (Path(__file__).resolve().parents[1] / "docs" / "figures" / "site.png").read_bytes()
+    assert png[:8] == b"\x89PNG\r\n\x1a\n"
+    assert (int.from_bytes(png[16:20], "big"), int.from_bytes(png[20:24], "big")) == SCREEN

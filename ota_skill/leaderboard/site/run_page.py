@@ -114,8 +114,9 @@ def profile_part(run: Run, rows: pd.DataFrame, tables: dict[str, list[Table]], f
     profile, main = rows.profile.iloc[0], main_rows(rows)
     entry = _entry(run, main, submissions)
     sr, el = measured_cells(tables["sr"], run.labels), measured_cells(tables["el"], run.labels)
+    kind = "" if KINDS[run.kind] in entry.observes else f" ({KINDS[run.kind]})"
     parts = [f"## Profile `{profile}`",
-             f"- Observes: {entry.observes} ({KINDS[run.kind]})\n- Budget: {entry.budget.text()}\n"
+             f"- Observes: {entry.observes}{kind}\n- Budget: {entry.budget.text()}\n"
              f"- In Table I: {'yes, with rank ' + sr['Rank'] if sr.get('Rank') else 'yes' if sr else 'no'}"
              f"{'' if sr else ' (an ablation or demo variant: its profile’s variant tables)'}",
              f"### Per task\n\n{task_table(main, sr, el, records)}",
