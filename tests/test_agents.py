@@ -365,3 +365,14 @@ def test_q_attention_layer_learns_to_localise_a_target_from_the_voxels():
         return ((index - held_out["nbp_voxel_index"]).abs() <= 1).all(-1).float().mean()
 
     assert within(before) < 0.1 and within(after) > 0.8
+
+
+def test_lr_schedules_known_answers():
+    from ota_skill.agents.schedule import lr_factor
+    assert [lr_factor("constant", s, 100) for s in (0, 50, 99)] == [1.0, 1.0, 1.0]
+    assert [lr_factor("cosine", s, 110, warmup=10) for s in (0, 4, 9)] == pytest.approx([0.1, 0.5, 1.0])
+    assert lr_factor("cosine", 10, 110, warmup=10) == pytest.approx(1.0)
+    assert lr_factor("cosine", 60, 110, warmup=10) == pytest.approx(0.5)
+    assert lr_factor("cosine", 109, 110, warmup=10) == pytest.approx(0.001, abs=1e-3)
+    with pytest.raises(ValueError, match="schedule"):
+        lr_factor("linear", 0, 10)

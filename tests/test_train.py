@@ -68,6 +68,10 @@ def test_config_errors():
 def test_profiles_override_scale_and_learning_rates_only():
     paper, quick = resolve("ours", "paper"), resolve("ours", "quick")
     assert paper == load_method("ours")
+    released = dict(loss="td", ce_lambda=0.0, nbv_margin_lambda=0.0, nbp_margin_lambda=0.0, lr_schedule="constant",
+                    lr_warmup=0, nbv_lr=5e-4, nbp_lr=5e-4, grad_clip=0.01, l1_lambda=1.0, n_step=1, tau=0.0025,
+                    batch_size=128, updates=40000, width=64, replay_alpha=0.7, replay_beta=1.0)
+    assert {k: getattr(paper, k) for k in released} == released  # paper keeps the released objective exactly
     assert quick.width == PROFILES["quick"].overrides["width"] and quick.updates < paper.updates
     scale = PROFILES["quick"].lr_scale
     assert (quick.nbv_lr, quick.nbp_lr) == (scale * paper.nbv_lr, scale * paper.nbp_lr)
@@ -216,6 +220,28 @@ def test_fit_rows_at_the_eval_counts_leave_the_training_as_it_was(ours_run, tmp_
     assert logged_fit(run, 3) == {} and logged_fit(ours_run, 2) == {}
     (with_fit, _), (without, _) = read_checkpoint(run), read_checkpoint(ours_run)
     assert with_fit.keys() == without.keys() and all(torch.equal(with_fit[k], without[k]) for k in without)
+
+
+def test_the_cosine_schedule_sets_each_update_s_learning_rate(tmp_path):
+    import numpy as np
+
+    from ota_skill.training.demo_replay import demo_episodes
+    from ota_skill.training.trainer import Trainer
+    prof = replace(PROFILES["smoke"], overrides={**PROFILES["smoke"].overrides, "lr_schedule": "cosine",
+                                                 "lr_warmup": 2, "online": False})
+    cfg = resolve("ours", prof)
+    trainer = Trainer(cfg, prof, tmp_path, np.random.default_rng(0), "cpu", None)
+    try:
+        trainer.fill(TASK, demo_episodes(TASK, cfg.demos), np.random.default_rng(1))
+        rates = []
+        for _ in range(cfg.updates):
+            trainer.update()
+            rates.append([a.layer.optimizer.param_groups[0]["lr"] / a.layer_config.lr
+                          for a in (trainer.stack.nbv, trainer.stack.nbp)])
+    finally:
+        trainer.close()
+    expected = [0.5, 1.0, *(0.5 * (1 + math.cos(math.pi * k / (cfg.updates - 2))) for k in range(cfg.updates - 2))]
+    assert [r[0] for r in rates] == pytest.approx(expected) and [r[1] for r in rates] == pytest.approx(expected)
 
 
 class Kill(Exception):

@@ -24,6 +24,7 @@ from dataclasses import asdict, dataclass, fields, replace
 from importlib import resources
 from pathlib import Path
 
+from ota_skill.agents.schedule import LR_SCHEDULES
 from ota_skill.names import ABLATION_COMPONENTS, ABLATIONS, DEMO_VARIANTS
 from ota_skill.sim.cameras import parse_camera_set
 from ota_skill.sim.viewpoints import GRIDS
@@ -34,7 +35,8 @@ LOSSES = ("td", "bc")
 """Training losses: `td` = double-DQN from prioritised replay; `bc` = supervised cross-entropy on demos."""
 
 
-ADDED_FIELD_DEFAULTS = {"nbv_margin_lambda": 0.0, "nbp_margin_lambda": 0.0, "margin": 0.8, "ce_lambda": 0.0}
+ADDED_FIELD_DEFAULTS = {"nbv_margin_lambda": 0.0, "nbp_margin_lambda": 0.0, "margin": 0.8, "ce_lambda": 0.0,
+                        "lr_schedule": "constant", "lr_warmup": 0}
 """Fields added after run configs were first stored (run directories, exported submissions), with the values
 that train as those runs did: a stored config without them reads as these."""
 
@@ -100,6 +102,10 @@ class MethodConfig:
     ce_lambda: float
     """Weight of the cross-entropy on demo rows beside TD, both layers (`losses.cross_entropy`; C2FARM-BC, PerAct)
     [-] (released 0: TD and L1 only)."""
+    lr_schedule: str
+    """Learning-rate schedule over the run's updates (`agents.schedule`: released `constant`; `cosine`)."""
+    lr_warmup: int
+    """Updates of linear warm-up of the `cosine` schedule [updates] (released 0)."""
     width: int
     """U-Net conv kernels [channels] (paper 64)."""
     latent: int
@@ -143,6 +149,9 @@ class MethodConfig:
             raise ValueError(f"{self.name}: the active camera needs choose_view (nothing else moves it)")
         if self.loss not in LOSSES:
             raise ValueError(f"{self.name}: loss must be one of {LOSSES}, got {self.loss!r}")
+        if self.lr_schedule not in LR_SCHEDULES or not 0 <= self.lr_warmup <= max(self.updates, 0):
+            raise ValueError(f"{self.name}: lr_schedule must be one of {LR_SCHEDULES} and 0 <= lr_warmup <= updates, "
+                             f"got {self.lr_schedule!r}, {self.lr_warmup}")
         if self.viewpoint_grid not in GRIDS:
             raise ValueError(f"{self.name}: unknown viewpoint grid {self.viewpoint_grid!r} ({sorted(GRIDS)})")
         if self.n_step < 1:

@@ -140,6 +140,11 @@ class QAttentionLayer:
             self.target = copy.deepcopy(self.online).requires_grad_(False)
             self.optimizer = torch.optim.Adam(self.online.parameters(), lr=config.lr, weight_decay=config.weight_decay)
 
+    def scale_lr(self, factor: float) -> None:
+        """Set the optimiser's learning rate to `factor` times the configured one (a schedule's step)."""
+        for group in self.optimizer.param_groups:
+            group["lr"] = self.config.lr * factor
+
     def replay_elements(self) -> list[ReplayElement]:
         """This layer's replay fields (voxels stored as float16); the shared `TASK_REWARD` is declared apart."""
         k, s = self.config.keys, self.config.voxel_size

@@ -33,6 +33,7 @@ from ota_skill.agents.nbv import NBVAgent, NBVConfig
 from ota_skill.agents.qattention import DEMO, TASK_REWARD, LayerAgent, QAttentionConfig, aligned_inputs
 from ota_skill.agents.returns import RETURN_STEPS, n_step_rows
 from ota_skill.agents.scene import ROIAgent, SceneAgent
+from ota_skill.agents.schedule import lr_factor
 from ota_skill.sim.active_env import ActiveCameraEnv, Phase
 from ota_skill.sim.viewpoints import GRIDS
 from ota_skill.utils.files import atomic_path
@@ -113,8 +114,12 @@ class Stack(Agent):
         return ActResult(self.clamp_pose(res.action), res.replay_elements, {"roi": self.roi})
 
     def update(self, step: int, batch: Mapping[str, torch.Tensor]) -> dict[str, float]:
-        """One update of both layers (`td` or `bc`); the summed TD priorities land in `priorities`."""
+        """One update of both layers (`td` or `bc`) at the schedule's learning rate for update `step`
+        (`schedule.lr_factor`); the summed TD priorities land in `priorities`."""
         layers = [a for a in (self.nbv, self.nbp) if a.layer_config.lr > 0]
+        factor = lr_factor(self.config.lr_schedule, step, self.config.updates, self.config.lr_warmup)
+        for a in layers:
+            a.layer.scale_lr(factor)
         if self.config.loss == "bc":
             self.priorities = None
             return {k: v for a in layers for k, v in self.bc_update(a, batch).items()}
