@@ -121,6 +121,31 @@ def test_demo_rows_of_a_recorded_demo(press_switch_demo):
     assert all(r == pytest.approx(0.0) or r == pytest.approx(0.02) for r in rows["nbp_aux_reward"].tolist())
 
 
+
+def test_without_roi_label_jitter_the_depth0_label_is_the_waypoint_and_only_the_crop_moves(press_switch_demo):
+    from dataclasses import replace
+
+    from ota_skill.agents.stack import Stack
+    from ota_skill.training.config import resolve
+    from ota_skill.training.demo_replay import augment_config
+
+    rows = {}
+    for jitter in (True, False):
+        cfg = replace(resolve("ours", "smoke"), roi_label_jitter=jitter)
+        stack = Stack(cfg)
+        stack.build(training=True)
+        transitions = plan_episode(press_switch_demo, augment_config(cfg), np.random.default_rng(0))
+        rows[jitter] = demo_rows(stack, press_switch_demo, transitions)[0]
+    views = torch.from_numpy(np.stack([press_switch_demo.frames[x.start].camera for x in transitions]))
+    post = torch.from_numpy(np.stack([x.view_label for x in transitions]))
+    truth = torch.from_numpy(np.stack([x.pose_label[:3] for x in transitions]))
+    index, bins, _ = stack.encode_roi(truth, post, views)
+    assert torch.equal(rows[False]["nbv_voxel_index"], index) and torch.equal(rows[False]["nbv_head_bins"], bins)
+    assert not torch.equal(rows[True]["nbv_voxel_index"], index)  # the jittered labels leave the waypoint's voxel
+    for key in ("nbp_voxels", "nbp_voxel_index", "nbp_head_bins"):  # the crops and their labels are the same
+        assert torch.equal(rows[True][key], rows[False][key]), key
+
+
 # Two waypoints with motion frames: waypoint 0 sweeps over 1-2, the camera arrives at 3, the arm moves
 # through 4 and 5 and arrives at 6; waypoint 1 needs no camera move (7), the arm passes 8 and arrives at 9.
 M_STAGES = np.array([0, 1, 1, 1, 3, 3, 2, 1, 3, 2])

@@ -24,10 +24,12 @@ for j = 0 and k_p[j-1] after.
 
 Per transition: ROI label = waypoint j's gripper position + uniform jitter of +-`roi_jitter` *
 `crop_half_extent` per axis (released: 0.65 * 0.15 m; C2FARM 0.75), drawn from the caller's seeded
-generator; NBP label = waypoint j's pose action; task reward `TERMINAL_REWARD` and terminal at the
-last waypoint, else 0. `next_roi` is the ROI label of the next transition of the chain (the NBP's
-next crop). The auxiliary rewards of a demo transition (`rewards`) take the true gripper target as the ROI:
-r_e = E(start view) - E(post-NBV view), r_i = +0.02 when that ROI is non-empty in the post-NBV view.
+generator (with `MethodConfig.roi_label_jitter` off, the depth-0 layer's label is waypoint j's own position and
+the jitter moves only the NBP's crop centre); NBP label = waypoint j's pose action; task reward
+`TERMINAL_REWARD` and terminal at the last waypoint, else 0. `next_roi` is the ROI label of the next transition of
+the chain (the NBP's next crop). The auxiliary rewards of a demo transition (`rewards`) take the true gripper
+target as the ROI: r_e = E(start view) - E(post-NBV view), r_i = +0.02 when that ROI is non-empty in the post-NBV
+view.
 
 The recorder sweeps in 10 deg steps, so every sweep frame here is what the authors' every-10th
 frame of a 1 deg sweep gives (their `demo_augmentation_every_n = 10`): `every_n = 1` matches it.
@@ -281,6 +283,8 @@ def demo_rows(stack, episode: DemoEpisode, plan: Sequence[DemoTransition],
     scene_voxels, scene_proprio = stack.nbv.inputs(inp)
     views = inp["view"]
     index, bins, centre = stack.encode_roi(label("roi_label"), label("view_label"), views[start])
+    if not cfg.roi_label_jitter:  # the depth-0 label is the waypoint's own voxel; the jitter moves the crop only
+        index, bins, _ = stack.encode_roi(label("pose_label")[:, :3], label("view_label"), views[start])
     nbp_voxels, nbp_proprio = stack.nbp_inputs(_take(inp, view), centre)
     nbp_index, nbp_bins = stack.nbp.encode(label("pose_label"), centre, views[view])
     _, _, next_centre = stack.encode_roi(label("next_roi"), views[next_view], views[nxt])

@@ -36,7 +36,7 @@ LOSSES = ("td", "bc")
 
 
 ADDED_FIELD_DEFAULTS = {"nbv_margin_lambda": 0.0, "nbp_margin_lambda": 0.0, "margin": 0.8, "ce_lambda": 0.0,
-                        "lr_schedule": "constant", "lr_warmup": 0}
+                        "lr_schedule": "constant", "lr_warmup": 0, "roi_label_jitter": True}
 """Fields added after run configs were first stored (run directories, exported submissions), with the values
 that train as those runs did: a stored config without them reads as these."""
 
@@ -62,6 +62,9 @@ class MethodConfig:
     1 deg)."""
     roi_jitter: float
     """ROI label jitter as a fraction of the 0.15 m crop half extent [-] (released 0.65; C2FARM 0.75)."""
+    roi_label_jitter: bool
+    """Whether the depth-0 layer's ROI label carries that jitter (released: the label and the NBP's crop centre are
+    the jittered point) or is the waypoint's own position, the jitter moving the NBP's crop only."""
     aux_rewards: bool
     """Task-agnostic auxiliary rewards (paper Sec. IV-D): r_i both layers, r_e NBV only (with choose_view)."""
     demos: int
