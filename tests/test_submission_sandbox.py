@@ -263,6 +263,16 @@ def remote(tmp_path: Path, body: str, limits: Limits) -> RemotePolicy:
     return RemotePolicy(read_manifest(hostile(tmp_path, body)), "press_switch", limits, hidden=True)
 
 
+def test_a_policy_reads_what_its_libraries_need_and_writes_its_scratch_folder(tmp_path, sandboxed):
+    shown = [path for path in sandbox.ETC if os.path.exists(path)]
+    body = reporting(f"""
+        with open(os.path.join(os.environ['HOME'], 'note'), 'w') as f:
+            f.write('mine')
+        found = [os.access(path, os.R_OK) for path in {shown!r}] + [os.getcwd() == os.environ['HOME']]""")
+    with pytest.raises(SubmissionError, match=re.escape(found([True] * (len(shown) + 1)))):
+        remote(tmp_path, body, FAST).reset()
+
+
 def test_a_fork_bomb_stops_at_the_process_limit(tmp_path, sandboxed):
     marker = f"ota-fork-{uuid.uuid4().hex}"
     limits = Limits(step_seconds=60, episode_seconds=60, start_seconds=600, memory_gb=2, processes=16)

@@ -28,8 +28,9 @@ import ota_skill
 SCRATCH = "/tmp"
 """The policy process's home, working and temporary directory inside the sandbox: its only writable place."""
 ETC = ("/etc/ld.so.cache", "/etc/ld.so.conf", "/etc/ld.so.conf.d", "/etc/alternatives", "/etc/localtime",
-       "/etc/nsswitch.conf", "/etc/passwd", "/etc/group", "/etc/vulkan")
-"""What of /etc the sandbox shows: the dynamic linker's cache, library alternatives, time zone, user names, Vulkan."""
+       "/etc/nsswitch.conf", "/etc/passwd", "/etc/group", "/etc/vulkan", "/etc/fonts")
+"""What of /etc the sandbox shows: the dynamic linker's cache, library alternatives, time zone, user names, Vulkan,
+fontconfig's configuration (matplotlib's font manager reads it)."""
 MERGED = ("/bin", "/sbin", "/lib", "/lib32", "/lib64", "/libx32")
 """Top-level folders that are links into /usr on a merged-/usr system (else shown read-only as they are)."""
 THREADS = ("OMP_NUM_THREADS", "MKL_NUM_THREADS", "OPENBLAS_NUM_THREADS", "NUMEXPR_NUM_THREADS")
@@ -84,6 +85,7 @@ def argv(command: list[str], folder: Path, scratch_bytes: int, uid: int | None) 
             args += ["--symlink", os.readlink(top), top]
         elif os.path.isdir(top):
             args += ["--ro-bind", top, top]
+    args += ["--perms", "0755", "--dir", "/etc"]  # (a missing parent would be 0700: see below)
     for path in ETC:
         args += ["--ro-bind-try", path, path]
     args += ["--proc", "/proc", "--dev", "/dev", "--remount-ro", "/dev",  # its devices, but no unbounded /dev/shm
