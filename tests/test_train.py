@@ -195,7 +195,8 @@ def test_keyframe_accuracy_scores_every_layer_and_waypoint_group(ours_run):
     stack = load_policy(ours_run).stack  # the keyframe's own voxel centre is within half a voxel's diagonal
     voxel_m = stack.config.roi_size / stack.nbp.layer_config.voxel_size
     assert out["nbp/label_position_error_cm"] <= 100 * 3 ** 0.5 / 2 * voxel_m + 1e-3
-    assert out["nbp/position_error_cm"] >= 0.0
+    assert out["nbp/position_error_cm"] >= 0.0 and out["nbp/chained_position_error_cm"] >= 0.0
+    assert 0.0 <= out["nbp/chained_within_1"] <= 1.0
 
 
 def test_fit_scores_train_and_heldout_demos(ours_run):

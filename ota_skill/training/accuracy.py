@@ -18,6 +18,7 @@ from ota_skill.demos.storage import DEFAULT_ROOT
 from ota_skill.sim.executor import flip_about_tool_axis, rotation_error
 from ota_skill.training.demo_replay import augment_config, demo_episodes, demo_views
 from ota_skill.training.envs import make_env
+from ota_skill.vision.voxels import NBP_CROP_HALF_EXTENT
 
 
 def rotation_error_deg(bins: torch.Tensor, label_bins: torch.Tensor, resolution_deg: float) -> torch.Tensor:
@@ -27,20 +28,31 @@ def rotation_error_deg(bins: torch.Tensor, label_bins: torch.Tensor, resolution_
     return torch.rad2deg(rotation_error(q, r))
 
 
+def frame_cameras(stack, episode, plan, views, attr: str) -> torch.Tensor:
+    """The camera views (T, 2) of the frames `attr` (`start`, `view_frame`, ...) of a demo's planned rows, as the
+    stack saw them (a fixed-camera stack: its initial view)."""
+    frames, fixed = episode.frames, None if stack.active else views.initial_view
+    shown = [frames[augment.scene_frame(frames, getattr(t, attr), stack.active)] for t in plan]
+    return augment.frame_extra(shown, fixed)["camera"]
+
+
 def nbp_targets(stack, episode, plan, views, index: torch.Tensor, bins: torch.Tensor) -> torch.Tensor:
     """World gripper targets (T, 8) of NBP voxels (T, 3) and bins (T, 4) chosen on a demo's planned rows, decoded in
     the crop and frame those rows were built in and clamped into the workspace as `Stack.act` does."""
-    frames, fixed = episode.frames, None if stack.active else views.initial_view
-
-    def cameras(attr: str) -> torch.Tensor:
-        shown = [frames[augment.scene_frame(frames, getattr(t, attr), stack.active)] for t in plan]
-        return augment.frame_extra(shown, fixed)["camera"]
-
     def label(attr: str) -> torch.Tensor:
         return torch.from_numpy(np.stack([getattr(t, attr) for t in plan])).float()
 
-    _, _, centre = stack.encode_roi(label("roi_label"), label("view_label"), cameras("start"))
-    return stack.clamp_pose(stack.nbp.decode(index, bins, centre, cameras("view_frame")).cpu())
+    _, _, centre = stack.encode_roi(label("roi_label"), label("view_label"), frame_cameras(stack, episode, plan,
+                                                                                              views, "start"))
+    return stack.clamp_pose(stack.nbp.decode(index, bins, centre, frame_cameras(stack, episode, plan, views,
+                                                                                 "view_frame")).cpu())
+
+
+def greedy(agent, rows: dict) -> tuple[torch.Tensor, torch.Tensor]:
+    """A layer's greedy voxel (T, 3) and head bins (T, K) on replay rows."""
+    k, layer = agent.layer_config.keys, agent.layer
+    q_map, head_q = layer.online(rows[k.voxels].to(layer.device, torch.float32), rows[k.proprio].to(layer.device))
+    return losses.argmax_voxel(q_map).cpu(), losses.argmax_heads(head_q, agent.layer_config.head_bins).cpu()
 
 
 def would_execute(env, episode, plan, targets: torch.Tensor) -> torch.Tensor:
@@ -70,6 +82,9 @@ def keyframe_accuracy(policy: TrainedPolicy, task: str, seeds: list[int], root=D
     decoded world target from the keyframe's (`nbp/position_error_cm`, beside `nbp/label_position_error_cm`, the
     distance of the keyframe's own voxel centre: the grid's floor). With `execute`, also whether each decoded
     target would be a valid action from the keyframe's start state (`nbp/would_execute`: `would_execute`).
+    Chained, as in closed loop: the NBP's crop centred on the ROI the depth-0 layer chose (in the demo's post-NBV
+    view), the decoded target's distance (`nbp/chained_position_error_cm`) and whether it is within 1.5 NBP voxels
+    of the keyframe's on every axis (`nbp/chained_within_1`, what `nbp/voxel_within_1` allows).
     Depth 0: the ROI voxel (exact / within one) and, with viewpoint heads, the viewpoint bins. Each score is
     also given apart for the final waypoint (`<layer>/final/<score>`, the rewarded transition) and the
     others (`<layer>/other/<score>`, reached by value only through bootstrapping), with their counts
@@ -84,6 +99,7 @@ def keyframe_accuracy(policy: TrainedPolicy, task: str, seeds: list[int], root=D
     probe = copy.copy(stack)
     probe.config = cfg
     nbp_name = stack.nbp.layer_config.name
+    nbp_voxel = 2 * NBP_CROP_HALF_EXTENT / stack.nbp.layer_config.voxel_size
 
     def add(key: str, value: torch.Tensor) -> None:
         hits.setdefault(key, []).append(value)
@@ -94,12 +110,10 @@ def keyframe_accuracy(policy: TrainedPolicy, task: str, seeds: list[int], root=D
         plan = augment.plan_episode(ep, augment_config(cfg), np.random.default_rng(0))
         rows, terminal, _ = augment.demo_rows(probe, ep, plan, views)
         finals.append(terminal)
+        chosen = {}
         for layer in (stack.nbv, stack.nbp):
             n, k = layer.layer_config.name, layer.layer_config.keys
-            q_map, head_q = layer.layer.online(rows[k.voxels].to(layer.layer.device, torch.float32),
-                                               rows[k.proprio].to(layer.layer.device))
-            index = losses.argmax_voxel(q_map).cpu()
-            bins = losses.argmax_heads(head_q, layer.layer_config.head_bins).cpu()
+            index, bins = chosen[n] = greedy(layer, rows)
             label_index, label_bins = rows[k.voxel_index], rows[k.head_bins]
             add(f"{n}/voxel", (index == label_index).all(-1))
             add(f"{n}/voxel_within_1", ((index - label_index).abs() <= 1).all(-1))
@@ -117,6 +131,13 @@ def keyframe_accuracy(policy: TrainedPolicy, task: str, seeds: list[int], root=D
             add(f"{n}/label_position_error_cm", 100 * (floor[:, :3] - truth).norm(dim=-1))
             if execute:
                 add(f"{n}/would_execute", would_execute(env, ep, plan, targets))
+        # chained: the NBP's crop centred on the ROI the depth-0 layer chose, as in closed loop
+        roi = stack.nbv.decode(*chosen[stack.nbv.layer_config.name], frame_cameras(probe, ep, plan, views, "start"))[0]
+        chain = [replace(t, roi_label=r.numpy()) for t, r in zip(plan, roi.cpu())]
+        chained_rows, _, _ = augment.demo_rows(probe, ep, chain, views)
+        error = nbp_targets(probe, ep, chain, views, *greedy(stack.nbp, chained_rows))[:, :3] - truth
+        add(f"{nbp_name}/chained_position_error_cm", 100 * error.norm(dim=-1))
+        add(f"{nbp_name}/chained_within_1", (error.abs() <= 1.5 * nbp_voxel).all(-1))
     if env is not None:
         env.close()
     final = torch.cat(finals)
