@@ -83,8 +83,9 @@ def keyframe_accuracy(policy: TrainedPolicy, task: str, seeds: list[int], root=D
     distance of the keyframe's own voxel centre: the grid's floor). With `execute`, also whether each decoded
     target would be a valid action from the keyframe's start state (`nbp/would_execute`: `would_execute`).
     Chained, as in closed loop: the NBP's crop centred on the ROI the depth-0 layer chose (in the demo's post-NBV
-    view), the decoded target's distance (`nbp/chained_position_error_cm`) and whether it is within 1.5 NBP voxels
-    of the keyframe's on every axis (`nbp/chained_within_1`, what `nbp/voxel_within_1` allows).
+    view), the decoded target's distance (`nbp/chained_position_error_cm`), whether it is within 1.5 NBP voxels
+    of the keyframe's on every axis (`nbp/chained_within_1`, what `nbp/voxel_within_1` allows) and the rotation's
+    angle (`nbp/chained_rotation_error_deg`).
     Depth 0: the ROI voxel (exact / within one) and, with viewpoint heads, the viewpoint bins. Each score is
     also given apart for the final waypoint (`<layer>/final/<score>`, the rewarded transition) and the
     others (`<layer>/other/<score>`, reached by value only through bootstrapping), with their counts
@@ -135,8 +136,12 @@ def keyframe_accuracy(policy: TrainedPolicy, task: str, seeds: list[int], root=D
         roi = stack.nbv.decode(*chosen[stack.nbv.layer_config.name], frame_cameras(probe, ep, plan, views, "start"))[0]
         chain = [replace(t, roi_label=r.numpy()) for t, r in zip(plan, roi.cpu())]
         chained_rows, _, _ = augment.demo_rows(probe, ep, chain, views)
-        error = nbp_targets(probe, ep, chain, views, *greedy(stack.nbp, chained_rows))[:, :3] - truth
+        index, bins = greedy(stack.nbp, chained_rows)
+        error = nbp_targets(probe, ep, chain, views, index, bins)[:, :3] - truth
         add(f"{nbp_name}/chained_position_error_cm", 100 * error.norm(dim=-1))
+        add(f"{nbp_name}/chained_rotation_error_deg", rotation_error_deg(
+            bins[:, :3], chained_rows[stack.nbp.layer_config.keys.head_bins][:, :3],
+            stack.nbp.config.rotation_resolution_deg))
         add(f"{nbp_name}/chained_within_1", (error.abs() <= 1.5 * nbp_voxel).all(-1))
     if env is not None:
         env.close()

@@ -27,7 +27,8 @@ from ota_skill.training.accuracy import keyframe_accuracy
 HELDOUT = 10
 """Held-out demos a fit is scored on: the seeds right after the training demos'."""
 FIT_SCORES = ("nbp/voxel", "nbp/voxel_within_1", "nbp/rotation", "nbp/rot_z", "nbp/rotation_error_deg", "nbp/gripper",
-              "nbp/position_error_cm", "nbp/chained_within_1", "nbp/chained_position_error_cm", "nbp/would_execute",
+              "nbp/position_error_cm", "nbp/chained_within_1", "nbp/chained_position_error_cm",
+              "nbp/chained_rotation_error_deg", "nbp/would_execute",
               "nbv/voxel_within_1", "nbv/theta", "nbv/phi")
 """What a fit is judged by: the NBP's voxel (exact, within one), rotation (all three bins, the yaw bin, the angle),
 gripper, the decoded target's distance, the same chained behind the depth-0 layer's own ROI, whether it would
