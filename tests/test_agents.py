@@ -376,3 +376,14 @@ def test_lr_schedules_known_answers():
     assert lr_factor("cosine", 109, 110, warmup=10) == pytest.approx(0.001, abs=1e-3)
     with pytest.raises(ValueError, match="schedule"):
         lr_factor("linear", 0, 10)
+
+
+def test_the_largest_component_sign_keeps_nearly_equal_rotations_together():
+    from ota_skill.agents.discretise import signed_quaternion
+    # a tool pointing down, turned by +-1 deg about x: w changes sign, so w >= 0 sends them to opposite corners
+    down = torch.tensor([[0.0087, -1.0, 0.008, 0.028], [-0.0087, -1.0, 0.008, 0.028]])
+    by_w, by_largest = signed_quaternion(down, "w"), signed_quaternion(down, "largest")
+    assert (by_w[0] - by_w[1]).norm() > 1.9 and (by_largest[0] - by_largest[1]).norm() < 0.02
+    assert torch.allclose(by_largest.abs(), (down / down.norm(dim=-1, keepdim=True)).abs())
+    with pytest.raises(ValueError, match="sign rule"):
+        signed_quaternion(down, "xyz")

@@ -44,6 +44,19 @@ def normalise_quaternion(quat: torch.Tensor) -> torch.Tensor:
     return torch.where(q[..., :1] < 0, -q, q)
 
 
+def signed_quaternion(quat: torch.Tensor, rule: str = "w") -> torch.Tensor:
+    """Unit wxyz quaternions (N, 4), q or -q by `rule`: ``w``, w >= 0 (`normalise_quaternion`); ``largest``, the
+    component largest in magnitude positive, which keeps the sign steady where w is near 0 (a tool pointing down,
+    where w >= 0 sends nearly equal rotations to opposite corners of the 4-d input)."""
+    if rule == "w":
+        return normalise_quaternion(quat)
+    if rule != "largest":
+        raise ValueError(f"unknown quaternion sign rule {rule!r}: use w or largest")
+    q = quat / quat.norm(dim=-1, keepdim=True)
+    largest = q.gather(-1, q.abs().argmax(-1, keepdim=True))
+    return torch.where(largest < 0, -q, q)
+
+
 def quaternion_to_euler(quat: torch.Tensor) -> torch.Tensor:
     """wxyz quaternions (N, 4) -> extrinsic 'xyz' Euler angles (N, 3) in radians, each in [-pi, pi]
     (at gimbal lock z = 0, see the module docstring)."""

@@ -31,12 +31,15 @@ from ota_skill.sim.viewpoints import GRIDS
 
 BASELINES_DIR = resources.files("ota_skill") / "baselines"
 """Where the method JSONs live: package data in `ota_skill/baselines/` (the repository's `baselines/` links there)."""
+QUATERNION_SIGNS = ("w", "largest")
+"""Sign rules of the proprio's tool quaternion (`discretise.signed_quaternion`)."""
 LOSSES = ("td", "bc")
 """Training losses: `td` = double-DQN from prioritised replay; `bc` = supervised cross-entropy on demos."""
 
 
 ADDED_FIELD_DEFAULTS = {"nbv_margin_lambda": 0.0, "nbp_margin_lambda": 0.0, "margin": 0.8, "ce_lambda": 0.0,
-                        "lr_schedule": "constant", "lr_warmup": 0, "roi_label_jitter": True}
+                        "lr_schedule": "constant", "lr_warmup": 0, "roi_label_jitter": True,
+                        "proprio_quaternion": "w"}
 """Fields added after run configs were first stored (run directories, exported submissions), with the values
 that train as those runs did: a stored config without them reads as these."""
 
@@ -109,6 +112,9 @@ class MethodConfig:
     """Learning-rate schedule over the run's updates (`agents.schedule`: released `constant`; `cosine`)."""
     lr_warmup: int
     """Updates of linear warm-up of the `cosine` schedule [updates] (released 0)."""
+    proprio_quaternion: str
+    """Sign rule of the tool quaternion in both layers' proprio input (`discretise.signed_quaternion`: ``w``, w >= 0,
+    as this project has fed it; ``largest``, steady for a tool pointing down)."""
     width: int
     """U-Net conv kernels [channels] (paper 64)."""
     latent: int
@@ -155,6 +161,8 @@ class MethodConfig:
         if self.lr_schedule not in LR_SCHEDULES or not 0 <= self.lr_warmup <= max(self.updates, 0):
             raise ValueError(f"{self.name}: lr_schedule must be one of {LR_SCHEDULES} and 0 <= lr_warmup <= updates, "
                              f"got {self.lr_schedule!r}, {self.lr_warmup}")
+        if self.proprio_quaternion not in QUATERNION_SIGNS:
+            raise ValueError(f"{self.name}: proprio_quaternion must be one of {QUATERNION_SIGNS}")
         if self.viewpoint_grid not in GRIDS:
             raise ValueError(f"{self.name}: unknown viewpoint grid {self.viewpoint_grid!r} ({sorted(GRIDS)})")
         if self.n_step < 1:

@@ -67,7 +67,8 @@ class NBPAgent(LayerAgent):
         centre, phi = self.frame(obs["view"])
         voxels, proprio = aligned_inputs(obs["points"].to(dev), obs["rgb"].to(dev), obs["valid"].to(dev),
                                          obs["proprio"].to(dev, torch.float32), self.bounds(obs["roi"], obs["view"]),
-                                         centre, phi, self.layer_config.voxel_size)
+                                         centre, phi, self.layer_config.voxel_size,
+                                         self.layer_config.proprio_quaternion)
         index, bins = self.layer.act(voxels, proprio, deterministic)
         action = self.decode(index, bins, obs["roi"], obs["view"])
         return ActResult(action, self.replay_row(voxels, proprio, index, bins))

@@ -24,7 +24,7 @@ from safetensors.torch import load_file, save_file
 
 from ota_skill.agents import losses
 from ota_skill.agents.base import Agent
-from ota_skill.agents.discretise import normalise_quaternion
+from ota_skill.agents.discretise import signed_quaternion
 from ota_skill.agents.network import QAttentionNet
 from ota_skill.agents.replay import ReplayElement
 from ota_skill.agents.returns import RETURN_STEPS
@@ -113,6 +113,8 @@ class QAttentionConfig:
     ce_lambda: float = 0.0
     """Weight of the cross-entropy of the Q-map and heads against the demo action on demo rows (0: released)."""
     explore_std: float = 1.0
+    proprio_quaternion: str = "w"
+    """Sign rule of the tool quaternion in the proprio input (`discretise.signed_quaternion`)."""
     """Std (voxels) of the rounded Gaussian noise on the translation index when acting non-deterministically."""
 
     def __post_init__(self):
@@ -321,10 +323,11 @@ class LayerAgent(Agent):
 
 def aligned_inputs(points: torch.Tensor, rgb: torch.Tensor, valid: torch.Tensor, proprio: torch.Tensor,
                    bounds: torch.Tensor, centre: torch.Tensor, phi: torch.Tensor,
-                   size: int = VOXEL_SIZE) -> tuple[torch.Tensor, torch.Tensor]:
-    """World points/proprio at camera azimuth phi (N,) -> aligned voxels (N, 10, S, S, S) and proprio (N, 12)."""
+                   size: int = VOXEL_SIZE, quaternion_sign: str = "w") -> tuple[torch.Tensor, torch.Tensor]:
+    """World points/proprio at camera azimuth phi (N,) -> aligned voxels (N, 10, S, S, S) and proprio (N, 12), its
+    tool quaternion signed by `quaternion_sign` (`discretise.signed_quaternion`)."""
     grid = aligned_voxelize(points, rgb, valid, bounds, centre, phi, size)
     pos, quat = align_pose(proprio[:, PROPRIO_POSITION], proprio[:, PROPRIO_QUAT], centre, phi)
     aligned = proprio.clone()
-    aligned[:, PROPRIO_POSITION], aligned[:, PROPRIO_QUAT] = pos, normalise_quaternion(quat)
+    aligned[:, PROPRIO_POSITION], aligned[:, PROPRIO_QUAT] = pos, signed_quaternion(quat, quaternion_sign)
     return grid, aligned

@@ -39,7 +39,7 @@ class SceneAgent(LayerAgent):
         centre, phi = self.frame(obs["view"])
         return aligned_inputs(obs["points"].to(dev), obs["rgb"].to(dev), obs["valid"].to(dev),
                               obs["proprio"].to(dev, torch.float32), self.bounds(phi.shape[0]), centre, phi,
-                              self.layer_config.voxel_size)
+                              self.layer_config.voxel_size, self.layer_config.proprio_quaternion)
 
     def act(self, obs: Mapping[str, torch.Tensor], deterministic: bool = True) -> ActResult:
         """obs: points (N, P, 3), rgb, valid, proprio (N, 12), view (N, 2) -> goal view (N, 2); info['roi'] (N, 3)."""

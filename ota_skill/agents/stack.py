@@ -64,7 +64,8 @@ class Stack(Agent):
         base = QAttentionConfig(width=config.width, latent=config.latent, dense_feats=config.dense_feats,
                                 weight_decay=config.weight_decay, grad_clip=config.grad_clip, tau=config.tau,
                                 gamma=config.gamma, l1_lambda=config.l1_lambda, reward_scale=config.reward_scale,
-                                margin=config.margin, ce_lambda=config.ce_lambda, explore_std=config.explore_std)
+                                margin=config.margin, ce_lambda=config.ce_lambda, explore_std=config.explore_std,
+                                proprio_quaternion=config.proprio_quaternion)
         nbv_layer = replace(base, lr=config.nbv_lr, margin_lambda=config.nbv_margin_lambda)
         nbp_layer = replace(base, lr=config.nbp_lr, margin_lambda=config.nbp_margin_lambda)
         align = config.align and self.active
@@ -150,7 +151,7 @@ class Stack(Agent):
         centre, phi = self.nbp.frame(inp["view"])
         return aligned_inputs(inp["points"].to(dev), inp["rgb"].to(dev), inp["valid"].to(dev),
                               inp["proprio"].to(dev, torch.float32), self.nbp.bounds(roi, inp["view"]), centre, phi,
-                              self.nbp.layer_config.voxel_size)
+                              self.nbp.layer_config.voxel_size, self.nbp.layer_config.proprio_quaternion)
 
     def encode_roi(self, roi: torch.Tensor, goal: torch.Tensor, view: torch.Tensor):
         """Depth-0 label: world ROI (N, 3), goal view (N, 2) from view (N, 2) -> (index, bins, ROI voxel centre)."""
