@@ -46,6 +46,14 @@ BACKEND = {} if torch.cuda.is_available() else {"render_backend": "cpu"}
 """The evaluation env's backend."""
 
 
+def _value(text: str):
+    """A --set value: JSON (numbers, true / false), else the text itself (a name, e.g. ``lr_schedule=cosine``)."""
+    try:
+        return json.loads(text)
+    except json.JSONDecodeError:
+        return text
+
+
 def summary_of(records: list) -> dict[str, float]:
     """SR, EL, EF and TO of episode records (empty: none)."""
     if not records:
@@ -72,7 +80,7 @@ def main() -> None:
                    help="also run this many episodes of the evaluation protocol at every check (bench seeds)")
     p.add_argument("--threads", type=int, default=1, help="torch CPU threads (default 1, as a grid's Ray worker)")
     p.add_argument("--set", nargs="*", default=[], metavar="FIELD=VALUE",
-                   help="further method-config overrides (JSON values), e.g. nbp_lr=0.002")
+                   help="further method-config overrides (JSON values, or a bare name), e.g. nbp_lr=0.002")
     args = p.parse_args()
     if args.updates < 1 or args.every < 1 or min(args.episodes, args.heldout, args.breakdown) < 0:
         p.error("--updates and --every must be positive, --episodes, --heldout and --breakdown >= 0")
@@ -81,10 +89,7 @@ def main() -> None:
     if bad := [kv for kv in args.set if "=" not in kv or kv.split("=", 1)[0] not in known]:
         p.error(f"--set takes FIELD=VALUE with a MethodConfig field; got {bad}")
     sets = dict(kv.split("=", 1) for kv in args.set)
-    try:
-        values = {k: json.loads(v) for k, v in sets.items()}
-    except json.JSONDecodeError as e:
-        p.error(f"--set values must be JSON: {e}")
+    values = {k: _value(v) for k, v in sets.items()}
     quick = PROFILES["quick"]
     seed_tag = [f"seed{args.seed}"] if args.seed else []
     name = "-".join([f"quick-{args.updates}", *(f"{k}{v}" for k, v in sets.items()), *seed_tag])

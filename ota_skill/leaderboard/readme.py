@@ -90,7 +90,7 @@ def vor_table(csv: Path) -> str:
 
 
 CURVE_NAME = re.compile(r"^(?P<task>[a-z_]+)__(?P<method>[a-z_0-9]+)__quick-(?P<updates>\d+)"
-                        r"(?P<sets>(-[a-z_]+[0-9.]+)*?)(-seed(?P<seed>\d+))?\.curve\.json$")
+                        r"(?P<sets>(-[a-z_]+[a-z0-9.]+)*?)(-seed(?P<seed>\d+))?\.curve\.json$")
 """A learning curve's file name (`benchmarks/learning_curve.py`): quick's settings with the update count, the
 ``--set`` changes (``-nbp_margin_lambda1.0``; none in a plain curve) and the seed."""
 
@@ -203,6 +203,30 @@ def seeds_table(folder: Path) -> str:
     return markdown_table(pd.DataFrame(out))
 
 
+def fit_table(folder: Path) -> str:
+    """How each run of `folder` fits its demos and succeeds at every check (`benchmarks/learning_curve.py
+    --updates 1000 --every 250 --episodes 10 --execute --breakdown 10 --set ...`): per check, NBP within one voxel on
+    the training / held-out demos, the mean rotation error on the training demos, the depth-0 ROI within one voxel
+    on the training demos and SR on the evaluation seeds; last, SR on the training scenes at the end."""
+    rows = []
+    for path in sorted(folder.glob("*.curve.json")):
+        if not (m := CURVE_NAME.match(path.name)):
+            raise ValueError(f"{path}: not a learning curve's name (<task>__<method>__quick-<updates>...)")
+        curve = json.loads(path.read_text())
+
+        def cell(c: dict) -> str:
+            fit = " / ".join(_round(c[f"fit/{part}/nbp/voxel_within_1"], 2) for part in ("train", "heldout"))
+            return (f"{fit}, {_round(c['fit/train/nbp/rotation_error_deg'], 0)} deg, "
+                    f"ROI {_round(c['fit/train/nbv/voxel_within_1'], 2)}; SR {_round(c['eval/sr'], 1)}")
+
+        rows.append({"task": m["task"], "method": paper_name.get(m["method"], m["method"]),
+                     "variant": m["sets"].lstrip("-") or "standard's settings",
+                     **{f"at {c['updates']}": cell(c) for c in curve},
+                     "SR on the training scenes": _round(curve[-1]["train_scenes/sr"], 1)
+                     if "train_scenes/sr" in curve[-1] else ""})
+    return markdown_table(pd.DataFrame(rows).fillna(""))
+
+
 def seed_grid_table(csv: Path) -> str:
     """Per method, SR per task as the mean over its training seeds with their range, then the mean over the
     tasks and the seeds' count; lowest mean first, as the outcomes table (`bench --seeds K --results <csv>`)."""
@@ -296,6 +320,7 @@ README_TABLES: dict[str, tuple[str, Callable[[Path], str]]] = {
     "scale": ("benchmarks/results/scale", scale_table),
     "phases": ("benchmarks/results/phases.csv", phases_table),
     "seed_grid": ("benchmarks/results/four_seeds.csv", seed_grid_table),
+    "fit": ("benchmarks/results/fit", fit_table),
     "standard_compute": ("leaderboard/results.csv", standard_compute_table),
     "snapshot": ("leaderboard/results.csv", snapshot_table),
     "profiles": ("ota_skill/training/profiles.py", profiles_table),
