@@ -180,7 +180,7 @@ def test_a_profile_with_eval_at_keeps_those_checkpoints_and_writes_a_row_at_each
     from ota_skill.training import profiles
 
     run, run_dir, args = c2f_copy
-    monkeypatch.setitem(profiles.PROFILES, "smoke", replace(profiles.PROFILES["smoke"], eval_at=(3,)))
+    monkeypatch.setitem(profiles.PROFILES, "smoke", replace(profiles.PROFILES["smoke"], eval_at=(3,), fit_heldout=1))
     assert bench_main(args) == 0  # the copied run kept no checkpoint at 3 updates: set aside and retrained
     assert "no checkpoint kept at [3]" in capsys.readouterr().out
     assert read_checkpoint(run_dir, kept_checkpoint(3))[1]["updates"] == 3
@@ -190,3 +190,6 @@ def test_a_profile_with_eval_at_keeps_those_checkpoints_and_writes_a_row_at_each
     assert mine.run_id.iloc[-1] == run.run_id() and mine.run_id.iloc[0] == run.run_id(3)
     for run_id in mine.run_id:
         assert episodes.records_path(Path(args[args.index("--results") + 1]), "smoke", run_id).exists()
+    from ota_skill.training.fit import logged_fit  # each row carries the fit its run scored at its updates
+    assert [logged_fit(run_dir, u)["fit_train"] for u in (3, 6)] == pytest.approx(mine.fit_train.tolist())
+    assert mine.fit_heldout.between(0, 1).all()
