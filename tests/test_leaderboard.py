@@ -626,7 +626,7 @@ def test_readme_tables_are_rebuilt_from_their_files_and_a_stale_cell_is_caught(t
     copy.write_text(text.replace(first, "|".join(cells), 1))
     assert readme.check_readme(copy, ROOT) == ["outcomes"]
     written = readme.write_readme(copy, ROOT)
-    assert written == ["outcomes", "standard_compute", "levers", "scale", "phases", "updates", "seeds",
+    assert written == ["outcomes", "standard_compute", "fit", "levers", "scale", "phases", "updates", "seeds",
                        "seed_grid", "measurements"]
     assert readme.check_readme(copy, ROOT) == [] and copy.read_text() == RESULTS_PAGE.read_text()
     copy.write_text("<!-- table: nope -->\n| a |\n<!-- end table -->\n")
@@ -707,3 +707,24 @@ def test_rounding_is_half_up_from_the_decimal_form_and_the_worst_camera_rule():
     worst = readme.worst_cameras(read_paper_results())
     assert worst["meat_off_grill"] == ("overhead", "wrist") and worst["press_switch"] == ()
     assert worst["unplug_charger"] == ("front",) and set(worst) == set(TASKS)
+
+
+def test_fit_table_gives_each_check_s_fit_and_sr_and_the_training_scenes_at_the_end(tmp_path):
+    import json
+
+    from ota_skill.leaderboard import readme
+
+    def check(updates, train, sr, end=False):
+        row = {"updates": updates, "fit/train/nbp/voxel_within_1": train, "fit/heldout/nbp/voxel_within_1": 0.5,
+               "fit/train/nbp/rotation_error_deg": 4.6, "fit/train/nbv/voxel_within_1": 1.0, "eval/sr": sr}
+        return {**row, "train_scenes/sr": 0.7} if end else row
+
+    (tmp_path / "open_drawer__c2f_front__quick-1000-ce_lambda10.0-roi_label_jitterfalse.curve.json").write_text(
+        json.dumps([check(500, 0.875, 0.4), check(1000, 0.99, 0.7, end=True)]))
+    table = readme.fit_table(tmp_path).splitlines()
+    assert table[0] == "| task | method | variant | at 500 | at 1000 | SR on the training scenes |"
+    assert table[2] == ("| open_drawer | C2F (front) | ce_lambda10.0-roi_label_jitterfalse | 0.88 / 0.50, 5 deg, "
+                        "ROI 1.00; SR 0.4 | 0.99 / 0.50, 5 deg, ROI 1.00; SR 0.7 | 0.7 |")
+    (tmp_path / "not_a_curve.curve.json").write_text("[]")
+    with pytest.raises(ValueError, match="not a learning curve"):
+        readme.fit_table(tmp_path)
