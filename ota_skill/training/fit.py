@@ -17,6 +17,7 @@ from pathlib import Path
 
 import pandas as pd
 import torch
+from mani_skill.utils.geometry.rotation_conversions import quaternion_multiply
 
 from ota_skill.agents.stack import TrainedPolicy
 from ota_skill.demos.storage import DEFAULT_ROOT
@@ -64,7 +65,7 @@ def logged_fit(run_dir: str | Path, updates: int) -> dict[str, float]:
 
 def _turn(target: torch.Tensor, keyframe: torch.Tensor) -> float:
     """Angle (deg) between a target's rotation and a keyframe's, the symmetric grasp (pi about the tool's z) allowed."""
-    flipped = torch.stack([-target[3], target[2], -target[1], target[0]])  # q * (0, 0, 0, 1)
+    flipped = quaternion_multiply(target, target.new_tensor([0.0, 0.0, 0.0, 1.0]))  # as `flip_about_tool_axis`
     return math.degrees(min(float(rotation_error(target[None], keyframe[None])),
                             float(rotation_error(flipped[None], keyframe[None]))))
 
