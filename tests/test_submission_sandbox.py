@@ -42,6 +42,9 @@ CANARY = "written-by-a-submission"
 UNWRITABLE = "Permission denied" if os.geteuid() == 0 else "Read-only file system"
 """What appending to a file the sandbox shows (read-only) gets: under root the policy runs as a uid of its own, which
 the file's owner does not grant writing; else the mount refuses it."""
+ROOT_WRITE = UNWRITABLE if Path(sandbox.SCRATCH) in ROOT.parents else "Read-only file system"
+"""What creating a file in the checkout's root gets: the read-only root mount refuses it, except for a checkout under
+the sandbox's scratch folder, whose parents bwrap makes (root-owned) on the scratch tmpfs instead."""
 FAST = Limits(step_seconds=30, episode_seconds=60, start_seconds=600, memory_gb=2)
 """Tight limits (the start limit leaves room for importing torch on a machine whose cores are busy)."""
 
@@ -160,7 +163,7 @@ def test_a_policy_sees_no_process_of_the_evaluator_s(tmp_path, sandboxed, secret
 WRITES = {
     "the repository's results.csv": (ROOT / "leaderboard" / "results.csv", "No such file or directory"),
     "the repository's episode records": (ROOT / "leaderboard" / "episodes" / CANARY, "No such file or directory"),
-    "the repository's root": (ROOT / CANARY, "Read-only file system"),
+    "the repository's root": (ROOT / CANARY, ROOT_WRITE),
     "the evaluation code": (ROOT / "ota_skill" / "submissions" / "seeds.py", UNWRITABLE),
     "the runs folder": (ROOT / "runs" / CANARY, "No such file or directory"),
     "the demo cache": (ROOT / "demos_cache" / CANARY, "No such file or directory"),
@@ -343,7 +346,7 @@ def test_unpickling_while_the_submission_loads_is_refused(tmp_path, sandboxed, s
 
 def test_an_unpickled_payload_fails_inside_the_policy_process(tmp_path, sandboxed, secrets, capsys):
     body = reporting(f"import pickle\npickle.loads({pickle.dumps(_Opens())!r})\nfound = 'opened'")
-    assert found("Read-only file system") in bench(hostile(tmp_path, body), tmp_path, capsys)
+    assert found(ROOT_WRITE) in bench(hostile(tmp_path, body), tmp_path, capsys)
 
 
 PROBE = f"""
