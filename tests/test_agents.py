@@ -22,7 +22,7 @@ from ota_skill.agents.discretise import (
 from ota_skill.agents.nbp import NBPAgent, NBPConfig
 from ota_skill.agents.nbv import NBVAgent, NBVConfig
 from ota_skill.agents.network import QAttentionNet
-from ota_skill.agents.qattention import DEMO, TASK_REWARD, QAttentionConfig, QAttentionLayer, aligned_inputs
+from ota_skill.agents.qattention import TASK_REWARD, QAttentionConfig, QAttentionLayer, aligned_inputs
 from ota_skill.agents.replay import PrioritizedReplayBuffer, ReplayElement
 from ota_skill.sim.viewpoints import PAPER_GRID
 
@@ -319,7 +319,7 @@ def test_supervised_terms_read_demo_rows_only(demo: float, term: str):
         torch.manual_seed(0)
         layer = QAttentionLayer(replace(cfg, **{term: weight}), "cpu", training=True)
         batch = layer_batch(layer, 4, torch.Generator().manual_seed(1))
-        layer.update({**batch, DEMO.name: torch.full((4,), demo)})
+        layer.update({**batch, cfg.keys.demo_weight: torch.full((4,), demo)})
         weights[weight] = [p.detach().clone() for p in layer.online.parameters()]
     same = all(torch.equal(a, b) for a, b in zip(weights[0.0], weights[1.0]))
     assert same == (demo == 0.0)
@@ -335,7 +335,7 @@ def test_cross_entropy_beside_td_fits_demo_actions_the_td_loss_alone_does_not():
         torch.manual_seed(0)
         layer = QAttentionLayer(replace(cfg, ce_lambda=weight), "cpu", training=True)
         batch = _blob_batch(8, torch.Generator().manual_seed(2))
-        batch.update({TASK_REWARD.name: torch.zeros(8), DEMO.name: torch.ones(8)})
+        batch.update({TASK_REWARD.name: torch.zeros(8), "nbp_demo_weight": torch.ones(8)})
         for _ in range(60):
             layer.update(batch)
         with torch.no_grad():

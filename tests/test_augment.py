@@ -10,6 +10,7 @@ from ota_skill.agents.augment import (
     TERMINAL_REWARD,
     AugmentConfig,
     demo_rows,
+    demo_weights,
     keyframe_pairs,
     plan_episode,
     plan_transitions,
@@ -78,6 +79,25 @@ def test_labels():
     assert not np.array_equal(plan(config, seed=1)[0].roi_label, transitions[0].roi_label)
 
 
+def test_the_nbv_imitates_the_demonstrated_view_only_and_balance_weighs_waypoints_alike():
+    transitions = plan(AugmentConfig(every_n=1))
+    views = (5, 7, 11)  # k_v[j]: the synthetic cameras differ at every frame
+    assert [t.demonstrated for t in transitions] == [t.view_frame == views[t.waypoint] for t in transitions]
+    assert all(t.demonstrated for t in plan(AugmentConfig(enabled=False)))
+    waypoint = torch.tensor([t.waypoint for t in transitions])
+    nbv, nbp = demo_weights(transitions, True, False), demo_weights(transitions, False, False)
+    assert torch.equal(nbp, torch.ones(len(transitions)))
+    assert torch.equal(nbv > 0, torch.tensor([t.demonstrated for t in transitions]))
+    assert nbv.mean() == pytest.approx(1.0) and len(set(nbv[nbv > 0].tolist())) == 1
+    for views_only in (True, False):
+        balanced = demo_weights(transitions, views_only, True)
+        per_waypoint = torch.zeros(3).index_add_(0, waypoint, balanced)
+        assert balanced.mean() == pytest.approx(1.0) and torch.allclose(per_waypoint, per_waypoint[0].expand(3))
+        assert torch.equal(balanced > 0, nbv > 0 if views_only else nbp > 0)
+    # unbalanced, the chains weigh the waypoints 16 : 18 : 25 rows (each earlier start repeats the later ones)
+    assert torch.zeros(3).index_add_(0, waypoint, nbp).tolist() == [16.0, 18.0, 25.0]
+
+
 def test_bad_layout_is_rejected():
     with pytest.raises(ValueError, match="waypoint 1"):
         keyframe_pairs(STAGES, np.where(np.arange(13) == 7, False, KEYFRAMES), WAYPOINTS)
@@ -106,6 +126,9 @@ def test_demo_rows_of_a_recorded_demo(press_switch_demo):
     assert rows["nbv_voxels"].shape == (t, 10, 16, 16, 16) and rows["nbp_next_voxels"].dtype == torch.float16
     assert terminal.sum() == sum(x.terminal for x in transitions) and not timeout.any()
     assert (rows["reward"] == torch.tensor([x.reward for x in transitions])).all()
+    demonstrated = torch.tensor([x.demonstrated for x in transitions])
+    assert 0 < demonstrated.sum() < t and torch.equal(rows["nbv_demo_weight"] > 0, demonstrated)
+    assert torch.equal(rows["nbp_demo_weight"], torch.ones(t))
     # the NBP label decodes back to the demo pose within one voxel (0.3 m / 16) of the crop
     roi = torch.from_numpy(np.stack([x.roi_label for x in transitions]))
     views = torch.from_numpy(np.stack([press_switch_demo.frames[x.start].camera for x in transitions]))

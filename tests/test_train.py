@@ -71,7 +71,8 @@ def test_profiles_override_scale_and_learning_rates_only():
     released = dict(loss="td", ce_lambda=0.0, roi_label_jitter=True, roi_jitter=0.65, nbv_margin_lambda=0.0,
                     nbp_margin_lambda=0.0, lr_schedule="constant", lr_warmup=0, nbv_lr=5e-4, nbp_lr=5e-4,
                     grad_clip=0.01, l1_lambda=1.0, n_step=1, tau=0.0025, batch_size=128, updates=40000, width=64,
-                    replay_alpha=0.7, replay_beta=1.0, proprio_quaternion="w")
+                    replay_alpha=0.7, replay_beta=1.0, proprio_quaternion="w",
+                    demo_balance=False)
     assert {k: getattr(paper, k) for k in released} == released  # paper keeps the released objective exactly
     assert quick.width == PROFILES["quick"].overrides["width"] and quick.updates < paper.updates
     scale = PROFILES["quick"].lr_scale
@@ -204,7 +205,8 @@ def test_fit_scores_train_and_heldout_demos(ours_run):
     out = fit_scores(load_policy(ours_run), TASK, demos=2, heldout=1)
     assert out["fit/train/transitions"] > 0 and out["fit/heldout/transitions"] > 0
     for part in ("train", "heldout"):
-        for score in ("nbp/voxel_within_1", "nbp/rotation", "nbp/gripper", "nbv/voxel_within_1", "nbv/theta"):
+        for score in ("nbp/voxel_within_1", "nbp/rotation", "nbp/gripper", "nbv/voxel_within_1", "nbv/theta",
+                      "nbp/first/chained_within_1", "nbv/first/phi"):
             assert 0.0 <= out[f"fit/{part}/{score}"] <= 1.0, (part, score)
     assert 0.0 <= out["fit/heldout/nbp/would_execute"] <= 1.0 and "fit/train/nbp/would_execute" not in out
     assert {k.split("/", 2)[2] for k in out} <= {*FIT_SCORES, "transitions"}

@@ -49,7 +49,7 @@ import numpy as np
 import torch
 
 from ota_skill.agents import rewards
-from ota_skill.agents.qattention import DEMO, TASK_REWARD
+from ota_skill.agents.qattention import TASK_REWARD
 from ota_skill.demos.record import STAGES, DemoEpisode, Frame
 from ota_skill.demos.views import DemoViews
 from ota_skill.vision.occupancy import OccupancyConfig
@@ -126,6 +126,9 @@ class DemoTransition:
     """Task reward: `TERMINAL_REWARD` at the last waypoint, else 0."""
     terminal: bool
     """The last waypoint: no bootstrap."""
+    demonstrated: bool = True
+    """Its viewpoint label is the demonstrator's for waypoint j (k_v[j]'s camera), not a sweep frame before it:
+    the rows the NBV's supervised terms imitate (`demo_weights`)."""
 
 
 def keyframe_pairs(stages: np.ndarray, keyframes: np.ndarray, waypoints: np.ndarray) -> list[KeyframePair]:
@@ -192,7 +195,8 @@ def plan_transitions(stages: np.ndarray, keyframes: np.ndarray, waypoints: np.nd
                 next_view_frame=pairs[j].pose if terminal else pairs[j + 1].view,
                 view_label=np.asarray(cameras[view], dtype=np.float32), roi_label=rois[k],
                 pose_label=pose_actions[j], next_roi=rois[k] if terminal else rois[k + 1],
-                reward=TERMINAL_REWARD if terminal else 0.0, terminal=terminal))
+                reward=TERMINAL_REWARD if terminal else 0.0, terminal=terminal,
+                demonstrated=bool(np.allclose(cameras[view], cameras[pairs[j].view]))))
     return out
 
 
@@ -207,6 +211,22 @@ def plan_episode(episode, config: AugmentConfig, rng: np.random.Generator) -> li
 
 
 # -- plans -> replay rows -------------------------------------------------------------------------
+def demo_weights(plan: Sequence[DemoTransition], views: bool, balance: bool) -> torch.Tensor:
+    """A layer's weights (T,) of a demo's planned rows in its supervised terms (margin, cross-entropy; BC), mean 1.
+
+    `views` (the NBV): only the rows whose viewpoint label is the demonstrator's (`DemoTransition.demonstrated`)
+    count; a sweep frame on the way to it is a row for TD, not a view to imitate (the sweep's frames from one
+    start are equally labelled, and imitating them all learns the plateau's mode). `balance`: each waypoint
+    weighs the same in sum (the chains store a later waypoint once per earlier start, so the first weighs least).
+    """
+    kept = torch.tensor([t.demonstrated or not views for t in plan], dtype=torch.float32)
+    if balance:
+        waypoint = torch.tensor([t.waypoint for t in plan])
+        count = torch.zeros(int(waypoint.max()) + 1).index_add_(0, waypoint, kept)
+        kept = kept / count[waypoint].clamp(min=1.0)
+    return kept * (len(plan) / kept.sum())
+
+
 def scene_frame(frames: Sequence[Frame], index: int, sweeps: bool) -> int:
     """The frame whose scene `index` shows to the method's cameras: itself, or for fixed cameras the last
     frame before its camera sweep (sweep frames and viewpoint keyframes only moved the active camera)."""
@@ -308,7 +328,8 @@ def demo_rows(stack, episode: DemoEpisode, plan: Sequence[DemoTransition],
             **stack.nbp.layer_config.keys.row(
                 voxels=nbp_voxels.half(), proprio=nbp_proprio, voxel_index=nbp_index, head_bins=nbp_bins,
                 aux_reward=nbp_aux, next_voxels=next_voxels.half(), next_proprio=next_proprio),
-            TASK_REWARD.name: torch.tensor([x.reward for x in plan], dtype=torch.float32),
-            DEMO.name: torch.ones(len(plan))}
+            stack.nbv.layer_config.keys.demo_weight: demo_weights(plan, True, cfg.demo_balance),
+            stack.nbp.layer_config.keys.demo_weight: demo_weights(plan, False, cfg.demo_balance),
+            TASK_REWARD.name: torch.tensor([x.reward for x in plan], dtype=torch.float32)}
     terminal = torch.tensor([x.terminal for x in plan])
     return {k: v.cpu() for k, v in rows.items()}, terminal, torch.zeros(t, dtype=torch.bool)

@@ -39,7 +39,7 @@ LOSSES = ("td", "bc")
 
 ADDED_FIELD_DEFAULTS = {"nbv_margin_lambda": 0.0, "nbp_margin_lambda": 0.0, "margin": 0.8, "ce_lambda": 0.0,
                         "lr_schedule": "constant", "lr_warmup": 0, "roi_label_jitter": True,
-                        "proprio_quaternion": "w"}
+                        "proprio_quaternion": "w", "demo_balance": False}
 """Fields added after run configs were first stored (run directories, exported submissions), with the values
 that train as those runs did: a stored config without them reads as these."""
 
@@ -108,6 +108,9 @@ class MethodConfig:
     ce_lambda: float
     """Weight of the cross-entropy on demo rows beside TD, both layers (`losses.cross_entropy`; C2FARM-BC, PerAct)
     [-] (released 0: TD and L1 only)."""
+    demo_balance: bool
+    """Whether each waypoint of a demo weighs the same in the supervised terms (margin, cross-entropy; BC), or each
+    stored row does (released chains hold a later waypoint once per earlier start) (`augment.demo_weights`)."""
     lr_schedule: str
     """Learning-rate schedule over the run's updates (`agents.schedule`: released `constant`; `cosine`)."""
     lr_warmup: int

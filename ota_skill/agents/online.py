@@ -10,7 +10,7 @@ from collections.abc import Iterator
 import torch
 
 from ota_skill.agents import augment, rewards
-from ota_skill.agents.qattention import DEMO, TASK_REWARD
+from ota_skill.agents.qattention import TASK_REWARD
 from ota_skill.agents.stack import Stack
 from ota_skill.sim import ActiveCameraEnv, reset_envs
 from ota_skill.sim.executor import is_invalid
@@ -79,9 +79,8 @@ class OnlineRunner:
         nbv_aux, nbp_aux = self.aux_rewards(obs_t, obs_v, obs_n, roi, info)
         success, terminated = info["success"].float().cpu(), terminated.cpu()
         pending = ({**{k: v.cpu() for k, v in rows.items()}, TASK_REWARD.name: augment.TERMINAL_REWARD * success,
-                    DEMO.name: torch.zeros_like(success),
-                    **stack.nbv.layer_config.keys.row(aux_reward=nbv_aux.cpu()),
-                    **stack.nbp.layer_config.keys.row(aux_reward=nbp_aux.cpu())})
+                    **stack.nbv.layer_config.keys.row(aux_reward=nbv_aux.cpu(), demo_weight=torch.zeros_like(success)),
+                    **stack.nbp.layer_config.keys.row(aux_reward=nbp_aux.cpu(), demo_weight=torch.zeros_like(success))})
         timeout = truncated & ~terminated
         self.pending = [(_env_rows(pending, i), terminated[i:i + 1], timeout[i:i + 1]) for i in range(self.n)]
         self.obs = obs_n

@@ -40,8 +40,6 @@ PROPRIO_QUAT = slice(6, 10)
 """Where the gripper quaternion sits in the proprio vector (aligned with the point cloud)."""
 TASK_REWARD = ReplayElement("reward", (), np.float32)
 """The shared task reward (success stored as 100), declared once for both layers."""
-DEMO = ReplayElement("demo", (), np.float32)
-"""1 on a demo transition, 0 on an online one: the rows the large-margin loss reads."""
 SHAPE_FIELDS = ("name", "head_bins", "width", "latent", "voxel_size", "dense_feats")
 """Config fields a checkpoint must match to load."""
 
@@ -63,6 +61,9 @@ class LayerKeys(NamedTuple):
     """Voxel grid of the next state (float16)."""
     next_proprio: str
     """Proprio of the next state."""
+    demo_weight: str
+    """The row's weight in the layer's supervised terms (margin, cross-entropy; BC): 0 online, mean 1 over a demo's
+    rows (`augment.demo_weights`)."""
 
     @classmethod
     def of(cls, layer: str) -> LayerKeys:
@@ -157,7 +158,8 @@ class QAttentionLayer:
                 ReplayElement(k.head_bins, (len(self.config.head_bins),), np.int64),
                 ReplayElement(k.aux_reward, (), np.float32),
                 ReplayElement(k.next_voxels, grid, np.float16),
-                ReplayElement(k.next_proprio, (PROPRIO_DIM,), np.float32)]
+                ReplayElement(k.next_proprio, (PROPRIO_DIM,), np.float32),
+                ReplayElement(k.demo_weight, (), np.float32)]
 
     @torch.no_grad()
     def act(self, voxels: torch.Tensor, proprio: torch.Tensor,
@@ -205,7 +207,7 @@ class QAttentionLayer:
         qreg = losses.l1_q_regulariser(q_map, head_q, c.l1_lambda)
         loss = losses.qattention_loss(delta, qreg, weights)
         if c.margin_lambda > 0 or c.ce_lambda > 0:
-            demo = get(DEMO.name) * weights
+            demo = get(keys.demo_weight) * weights
         if c.margin_lambda > 0:
             margin = losses.large_margin(q_map, head_q, index, bins, c.head_bins, c.margin)
             loss = loss + c.margin_lambda * (margin * demo).mean()

@@ -30,7 +30,7 @@ from ota_skill.agents.discretise import normalise_viewpoint
 from ota_skill.agents.methods import MethodConfig
 from ota_skill.agents.nbp import NBPAgent, NBPConfig
 from ota_skill.agents.nbv import NBVAgent, NBVConfig
-from ota_skill.agents.qattention import DEMO, TASK_REWARD, LayerAgent, QAttentionConfig, aligned_inputs
+from ota_skill.agents.qattention import TASK_REWARD, LayerAgent, QAttentionConfig, aligned_inputs
 from ota_skill.agents.returns import RETURN_STEPS, n_step_rows
 from ota_skill.agents.scene import ROIAgent, SceneAgent
 from ota_skill.agents.schedule import lr_factor
@@ -178,7 +178,7 @@ class Stack(Agent):
     # -- learning -----------------------------------------------------------------------------------
     def replay_elements(self):
         """Declared replay fields of both layers plus the shared task reward and return length."""
-        return [*self.nbv.layer.replay_elements(), *self.nbp.layer.replay_elements(), TASK_REWARD, DEMO, RETURN_STEPS]
+        return [*self.nbv.layer.replay_elements(), *self.nbp.layer.replay_elements(), TASK_REWARD, RETURN_STEPS]
 
     def n_step_rows(self, rows: Mapping[str, torch.Tensor], terminal: torch.Tensor, timeout: torch.Tensor):
         """Rows of whole chains (a demo's, or one online episode) with the method's `n_step` returns."""
@@ -193,8 +193,9 @@ class Stack(Agent):
         layer, n, k = agent.layer, agent.layer_config.name, agent.layer_config.keys
         dev = layer.device
         q_map, head_q = layer.online(batch[k.voxels].to(dev, torch.float32), batch[k.proprio].to(dev))
-        loss = losses.cross_entropy(q_map, head_q, batch[k.voxel_index].to(dev), batch[k.head_bins].to(dev),
-                       agent.layer_config.head_bins).mean()
+        ce = losses.cross_entropy(q_map, head_q, batch[k.voxel_index].to(dev), batch[k.head_bins].to(dev),
+                                  agent.layer_config.head_bins)
+        loss = (ce * batch[k.demo_weight].to(dev)).mean()
         layer.optimizer.zero_grad(set_to_none=True)
         loss.backward()
         torch.nn.utils.clip_grad_value_(layer.online.parameters(), agent.layer_config.grad_clip)

@@ -87,9 +87,10 @@ def keyframe_accuracy(policy: TrainedPolicy, task: str, seeds: list[int], root=D
     of the keyframe's on every axis (`nbp/chained_within_1`, what `nbp/voxel_within_1` allows) and the rotation's
     angle (`nbp/chained_rotation_error_deg`).
     Depth 0: the ROI voxel (exact / within one) and, with viewpoint heads, the viewpoint bins. Each score is
-    also given apart for the final waypoint (`<layer>/final/<score>`, the rewarded transition) and the
-    others (`<layer>/other/<score>`, reached by value only through bootstrapping), with their counts
-    (`transitions/final`, `transitions/other`). Chance = one uniform guess.
+    also given apart for the final waypoint (`<layer>/final/<score>`, the rewarded transition), the
+    others (`<layer>/other/<score>`, reached by value only through bootstrapping) and the first
+    (`<layer>/first/<score>`, the one a closed loop must pass before any other), with their counts
+    (`transitions/final`, `transitions/other`, `transitions/first`). Chance = one uniform guess.
     """
     stack = policy.stack
     cfg = replace(stack.config, augmentation=False, roi_jitter=0.0, aux_rewards=False)
@@ -97,6 +98,7 @@ def keyframe_accuracy(policy: TrainedPolicy, task: str, seeds: list[int], root=D
     views = None if stack.active else demo_views(env, task, root)
     hits: dict[str, list[torch.Tensor]] = {}
     finals: list[torch.Tensor] = []
+    firsts: list[torch.Tensor] = []
     probe = copy.copy(stack)
     probe.config = cfg
     nbp_name = stack.nbp.layer_config.name
@@ -111,6 +113,7 @@ def keyframe_accuracy(policy: TrainedPolicy, task: str, seeds: list[int], root=D
         plan = augment.plan_episode(ep, augment_config(cfg), np.random.default_rng(0))
         rows, terminal, _ = augment.demo_rows(probe, ep, plan, views)
         finals.append(terminal)
+        firsts.append(torch.tensor([t.waypoint == 0 for t in plan]))
         chosen = {}
         for layer in (stack.nbv, stack.nbp):
             n, k = layer.layer_config.name, layer.layer_config.keys
@@ -145,13 +148,13 @@ def keyframe_accuracy(policy: TrainedPolicy, task: str, seeds: list[int], root=D
         add(f"{nbp_name}/chained_within_1", (error.abs() <= 1.5 * nbp_voxel).all(-1))
     if env is not None:
         env.close()
-    final = torch.cat(finals)
+    final, first = torch.cat(finals), torch.cat(firsts)
     out = {}
     for key, parts in hits.items():
         h = torch.cat(parts).float()
         layer, score = key.split("/", 1)
         out[key] = float(h.mean())
-        for part, mask in (("final", final), ("other", ~final)):
+        for part, mask in (("final", final), ("other", ~final), ("first", first)):
             out[f"{layer}/{part}/{score}"] = float(h[mask].mean()) if mask.any() else math.nan
     s = stack.nbp.layer_config.voxel_size
     out["chance/voxel"], out["chance/voxel_within_1"] = 1 / s**3, (3 / s) ** 3
@@ -159,4 +162,5 @@ def keyframe_accuracy(policy: TrainedPolicy, task: str, seeds: list[int], root=D
     out["chance/rot_axis"], out["chance/rotation"], out["chance/gripper"] = 1 / r, 1 / r**3, 0.5
     out["transitions"] = float(len(final))
     out["transitions/final"], out["transitions/other"] = float(final.sum()), float((~final).sum())
+    out["transitions/first"] = float(first.sum())
     return out

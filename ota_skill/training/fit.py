@@ -30,10 +30,12 @@ HELDOUT = 10
 FIT_SCORES = ("nbp/voxel", "nbp/voxel_within_1", "nbp/rotation", "nbp/rot_z", "nbp/rotation_error_deg", "nbp/gripper",
               "nbp/position_error_cm", "nbp/chained_within_1", "nbp/chained_position_error_cm",
               "nbp/chained_rotation_error_deg", "nbp/would_execute",
-              "nbv/voxel_within_1", "nbv/theta", "nbv/phi")
+              "nbv/voxel_within_1", "nbv/theta", "nbv/phi",
+              "nbp/first/chained_within_1", "nbp/first/rotation_error_deg", "nbv/first/phi")
 """What a fit is judged by: the NBP's voxel (exact, within one), rotation (all three bins, the yaw bin, the angle),
 gripper, the decoded target's distance, the same chained behind the depth-0 layer's own ROI, whether it would
-execute (held out only), and the NBV's ROI voxel and viewpoint bins."""
+execute (held out only), and the NBV's ROI voxel and viewpoint bins; then the first waypoint's chained target,
+rotation and view apart (a closed loop passes it before any other, and the mean over waypoints hides it)."""
 
 
 def fit_scores(policy: TrainedPolicy, task: str, demos: int, root=DEFAULT_ROOT, heldout: int = HELDOUT,
