@@ -346,6 +346,39 @@ def test_cross_entropy_beside_td_fits_demo_actions_the_td_loss_alone_does_not():
     assert greedy[1.0] == (1.0, 1.0) and greedy[0.0][1] < 0.5
 
 
+def test_voxel_head_reads_the_chosen_voxel_and_fits_a_rotation_the_pooled_features_cannot_tell():
+    # Every grid holds the same two objects, a cube and a bar; half the rows act on the cube with rotation bin 10,
+    # half on the bar with bin 50. The pooled features are the same for all rows, so a global head gets at most half
+    # the bins right; a head that also reads the features at the row's voxel tells the shapes apart.
+    torch.manual_seed(0)
+    net = QAttentionNet(head_dim=8, width=8, latent=4, voxel_head=True).requires_grad_(False)
+    voxels, proprio = torch.rand(2, 10, 16, 16, 16), torch.zeros(2, 12)
+    q_map, head = net(voxels, proprio)
+    assert torch.equal(head, net(voxels, proprio, losses.argmax_voxel(q_map))[1])
+    assert not torch.allclose(head, net(voxels, proprio, (losses.argmax_voxel(q_map) + 3) % 16)[1])
+    n, s = 8, 16
+    grid = torch.zeros(n, 10, s, s, s)
+    grid[:, :, 3:6, 3:6, 3:6] = grid[:, :, 11, 11, 6:13] = 1.0
+    index = torch.tensor([[4, 4, 6], [11, 11, 13]]).repeat(n // 2, 1)
+    bins = torch.tensor([[10, 36, 36, 1], [50, 36, 36, 1]]).repeat(n // 2, 1)
+    batch = {"nbp_voxels": grid, "nbp_proprio": torch.zeros(n, 12), "nbp_voxel_index": index, "nbp_head_bins": bins,
+             "nbp_aux_reward": torch.zeros(n), "nbp_next_voxels": grid, "nbp_next_proprio": torch.zeros(n, 12),
+             "nbp_demo_weight": torch.ones(n), TASK_REWARD.name: torch.zeros(n),
+             "terminal": torch.ones(n, dtype=torch.bool)}
+    right = {}
+    for voxel_head in (False, True):
+        torch.manual_seed(0)
+        layer = QAttentionLayer(QAttentionConfig(name="nbp", head_bins=(72, 72, 72, 2), head_names=(
+            "rot_x", "rot_y", "rot_z", "gripper"), width=8, latent=4, lr=2e-3, ce_lambda=1.0, voxel_head=voxel_head),
+            "cpu", training=True)
+        for _ in range(80):
+            layer.update(batch)
+        with torch.no_grad():
+            _, head_q = layer.online(grid, batch["nbp_proprio"], index)
+        right[voxel_head] = float((losses.argmax_heads(head_q, (72, 72, 72, 2))[:, 0] == bins[:, 0]).float().mean())
+    assert right[True] == 1.0 and right[False] <= 0.5
+
+
 def test_q_attention_layer_learns_to_localise_a_target_from_the_voxels():
     # The released loss (Huber TD, L1 Q penalty 1.0, clip 0.01, Adam 5e-4) at the CPU width: the
     # greedy voxel follows the object. Measured: within one voxel on 100% of 64 held-out grids after 100 updates.

@@ -39,7 +39,7 @@ LOSSES = ("td", "bc")
 
 ADDED_FIELD_DEFAULTS = {"nbv_margin_lambda": 0.0, "nbp_margin_lambda": 0.0, "margin": 0.8, "ce_lambda": 0.0,
                         "lr_schedule": "constant", "lr_warmup": 0, "roi_label_jitter": True,
-                        "proprio_quaternion": "w", "demo_balance": False}
+                        "proprio_quaternion": "w", "demo_balance": False, "voxel_head": False}
 """Fields added after run configs were first stored (run directories, exported submissions), with the values
 that train as those runs did: a stored config without them reads as these."""
 
@@ -118,6 +118,9 @@ class MethodConfig:
     proprio_quaternion: str
     """Sign rule of the tool quaternion in both layers' proprio input (`discretise.signed_quaternion`: ``w``, w >= 0,
     as this project has fed it; ``largest``, steady for a tool pointing down)."""
+    voxel_head: bool
+    """Whether both layers' heads (rotation and gripper; viewpoint) also read the U-Net's features at the chosen voxel
+    (RVT-2, PerAct) or, as released, only the pooled features of the whole grid (`network.QAttentionNet`)."""
     width: int
     """U-Net conv kernels [channels] (paper 64)."""
     latent: int

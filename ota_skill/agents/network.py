@@ -9,12 +9,18 @@ inception) with skip connections, replicate padding, leaky ReLU (slope 0.02) wit
 weights and zero biases (Xavier on the linear outputs), no normalisation; the head reads spatial
 soft-argmax (temperature 0.01) and global max features of every level through a 3-layer MLP. The
 released code uses width 64; CPU-sized widths keep tests and quick runs fast.
+
+With `voxel_head` the head also reads every level's features at one voxel (at its scale; RVT-2's and PerAct's
+rotation from the action voxel's features): the chosen one when training (the replay row's action; teacher
+forcing), else the Q-map's argmax, so heads are evaluated where the translation goes.
 """
 
 from __future__ import annotations
 
 import torch
 from torch import nn
+
+from ota_skill.agents.losses import argmax_voxel
 
 LRELU_SLOPE = 0.02
 """Negative slope of every leaky ReLU (C2FARM)."""
@@ -92,12 +98,12 @@ class QAttentionNet(nn.Module):
     """3D U-Net Q-function: voxels (N, C, S, S, S) + proprio (N, P) -> Q-map (N, S, S, S), head (N, head_dim)."""
 
     def __init__(self, in_channels: int = 10, proprio_dim: int = 12, head_dim: int = 0, width: int = 64,
-                 voxel_size: int = 16, dense_feats: int = 128, latent: int = 32):
+                 voxel_size: int = 16, dense_feats: int = 128, latent: int = 32, voxel_head: bool = False):
         super().__init__()
         if voxel_size % 4:
             raise ValueError(f"voxel_size must be divisible by 4 (two downsamplings), got {voxel_size}")
         w = width
-        self.head_dim = head_dim
+        self.head_dim, self.voxel_head = head_dim, voxel_head
         self.inp = Inception3D(in_channels, w, latent)
         self.proprio = _dense(proprio_dim, w)
         self.down0 = Inception3D(2 * w, w, latent)
@@ -109,13 +115,15 @@ class QAttentionNet(nn.Module):
         self.final = _conv(2 * w, w, 3)
         self.q_out = _conv(w, 1, 3, act=False)
         if head_dim > 0:
-            feats = 4 * (w + 2 * w + 4 * w + w)
+            feats = (4 + voxel_head) * (w + 2 * w + 4 * w + w)
             self.head = nn.Sequential(_dense(feats, dense_feats), _dense(dense_feats, dense_feats),
                                       _dense(dense_feats, head_dim, act=False))
         self.to(memory_format=torch.channels_last_3d)  # ~25% faster 3D convolutions on CPU (oneDNN)
 
-    def forward(self, voxels: torch.Tensor, proprio: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
-        """Q-map (N, S, S, S) over voxels and head Qs (N, head_dim) for a batch of grids and proprio vectors."""
+    def forward(self, voxels: torch.Tensor, proprio: torch.Tensor,
+                index: torch.Tensor | None = None) -> tuple[torch.Tensor, torch.Tensor]:
+        """Q-map (N, S, S, S) over voxels and head Qs (N, head_dim) for a batch of grids and proprio vectors; with
+        `voxel_head`, the heads at voxel `index` (N, 3) (None: the Q-map's argmax)."""
         n, _, d, h, w = voxels.shape
         voxels = voxels.contiguous(memory_format=torch.channels_last_3d)
         x = self.inp(voxels)
@@ -128,4 +136,11 @@ class QAttentionNet(nn.Module):
         q_map = self.q_out(f)[:, 0]
         if self.head_dim == 0:
             return q_map, q_map.new_zeros(n, 0)
-        return q_map, self.head(torch.cat([_pooled(t) for t in (d0, d1, d2, f)], dim=1))
+        feats = [_pooled(t) for t in (d0, d1, d2, f)]
+        if self.voxel_head:
+            at = argmax_voxel(q_map.detach()) if index is None else index
+            rows = torch.arange(n, device=f.device)
+            for t in (d0, d1, d2, f):
+                i, j, k = (at // (d // t.shape[2])).unbind(-1)
+                feats.append(t[rows, :, i, j, k])
+        return q_map, self.head(torch.cat(feats, dim=1))

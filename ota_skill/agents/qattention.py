@@ -40,7 +40,7 @@ PROPRIO_QUAT = slice(6, 10)
 """Where the gripper quaternion sits in the proprio vector (aligned with the point cloud)."""
 TASK_REWARD = ReplayElement("reward", (), np.float32)
 """The shared task reward (success stored as 100), declared once for both layers."""
-SHAPE_FIELDS = ("name", "head_bins", "width", "latent", "voxel_size", "dense_feats")
+SHAPE_FIELDS = ("name", "head_bins", "width", "latent", "voxel_size", "dense_feats", "voxel_head")
 """Config fields a checkpoint must match to load."""
 
 
@@ -113,6 +113,8 @@ class QAttentionConfig:
     """Margin of that loss (DQfD 0.8)."""
     ce_lambda: float = 0.0
     """Weight of the cross-entropy of the Q-map and heads against the demo action on demo rows (0: released)."""
+    voxel_head: bool = False
+    """The heads also read the features at the chosen voxel (`network.QAttentionNet`; released: global only)."""
     explore_std: float = 1.0
     proprio_quaternion: str = "w"
     """Sign rule of the tool quaternion in the proprio input (`discretise.signed_quaternion`)."""
@@ -136,7 +138,8 @@ class QAttentionLayer:
     def __init__(self, config: QAttentionConfig, device: torch.device | str = "cpu", training: bool = True):
         self.config, self.device, self.training = config, torch.device(device), training
         self.online = QAttentionNet(VOXEL_CHANNELS, PROPRIO_DIM, sum(config.head_bins), config.width,
-                                    config.voxel_size, config.dense_feats, config.latent).to(self.device)
+                                    config.voxel_size, config.dense_feats, config.latent,
+                                    config.voxel_head).to(self.device)
         self.online.requires_grad_(training)
         self.last_priorities: torch.Tensor | None = None
         if training:
@@ -188,7 +191,7 @@ class QAttentionLayer:
         steps = get(RETURN_STEPS.name) if RETURN_STEPS.name in batch else torch.ones_like(reward)
         weights = get("weights") if "weights" in batch else torch.ones_like(reward)
 
-        q_map, head_q = self.online(voxels, proprio)
+        q_map, head_q = self.online(voxels, proprio, index)
         with torch.no_grad():
             # Terminal rows do not bootstrap: their next states are not evaluated.
             boot = terminal < 0.5
@@ -198,7 +201,8 @@ class QAttentionLayer:
                 next_voxels = batch[keys.next_voxels][rows].to(self.device, torch.float32)
                 next_proprio = batch[keys.next_proprio][rows].to(self.device, torch.float32)
                 q_next_online, head_next_online = self.online(next_voxels, next_proprio)
-                q_next_target, head_next_target = self.target(next_voxels, next_proprio)
+                q_next_target, head_next_target = self.target(next_voxels, next_proprio,
+                                                              losses.argmax_voxel(q_next_online))
                 next_value[boot] = losses.double_q_next_value(q_next_online, head_next_online, q_next_target,
                                                               head_next_target, c.head_bins)
             target = losses.bellman_target(reward, terminal, next_value, c.gamma, steps)
@@ -270,8 +274,8 @@ class QAttentionLayer:
         """Read a file written by `save` for the same network shape onto this layer's device."""
         with safe_open(str(path), framework="pt") as f:
             saved = json.loads(f.metadata()["config"])
-        mine = json.loads(json.dumps(asdict(self.config)))
-        differ = {k: (saved.get(k), mine[k]) for k in SHAPE_FIELDS if saved.get(k) != mine[k]}
+        mine, added = json.loads(json.dumps(asdict(self.config))), asdict(QAttentionConfig())  # added: older files
+        differ = {k: (saved.get(k, added[k]), mine[k]) for k in SHAPE_FIELDS if saved.get(k, added[k]) != mine[k]}
         if differ:
             raise ValueError(f"{path}: saved layer differs in network shape (saved, this): {differ}")
         self.load_state_dict(load_file(str(path)))

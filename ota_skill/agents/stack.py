@@ -65,7 +65,7 @@ class Stack(Agent):
                                 weight_decay=config.weight_decay, grad_clip=config.grad_clip, tau=config.tau,
                                 gamma=config.gamma, l1_lambda=config.l1_lambda, reward_scale=config.reward_scale,
                                 margin=config.margin, ce_lambda=config.ce_lambda, explore_std=config.explore_std,
-                                proprio_quaternion=config.proprio_quaternion)
+                                proprio_quaternion=config.proprio_quaternion, voxel_head=config.voxel_head)
         nbv_layer = replace(base, lr=config.nbv_lr, margin_lambda=config.nbv_margin_lambda)
         nbp_layer = replace(base, lr=config.nbp_lr, margin_lambda=config.nbp_margin_lambda)
         align = config.align and self.active
@@ -192,9 +192,9 @@ class Stack(Agent):
         """One cross-entropy step of a layer on its demo labels."""
         layer, n, k = agent.layer, agent.layer_config.name, agent.layer_config.keys
         dev = layer.device
-        q_map, head_q = layer.online(batch[k.voxels].to(dev, torch.float32), batch[k.proprio].to(dev))
-        ce = losses.cross_entropy(q_map, head_q, batch[k.voxel_index].to(dev), batch[k.head_bins].to(dev),
-                                  agent.layer_config.head_bins)
+        index = batch[k.voxel_index].to(dev)
+        q_map, head_q = layer.online(batch[k.voxels].to(dev, torch.float32), batch[k.proprio].to(dev), index)
+        ce = losses.cross_entropy(q_map, head_q, index, batch[k.head_bins].to(dev), agent.layer_config.head_bins)
         loss = (ce * batch[k.demo_weight].to(dev)).mean()
         layer.optimizer.zero_grad(set_to_none=True)
         loss.backward()
