@@ -79,10 +79,11 @@ def test_labels():
     assert not np.array_equal(plan(config, seed=1)[0].roi_label, transitions[0].roi_label)
 
 
-def test_the_nbv_imitates_the_demonstrated_view_only_and_balance_weighs_waypoints_alike():
+def test_the_nbv_imitates_the_demonstrators_view_decisions_only_and_balance_weighs_waypoints_alike():
     transitions = plan(AugmentConfig(every_n=1))
-    views = (5, 7, 11)  # k_v[j]: the synthetic cameras differ at every frame
-    assert [t.demonstrated for t in transitions] == [t.view_frame == views[t.waypoint] for t in transitions]
+    pre, views = (0, 6, 8), (5, 7, 11)  # pre_j and k_v[j]: the synthetic cameras differ at every frame
+    assert [t.demonstrated for t in transitions] == [(t.start, t.view_frame) == (pre[t.waypoint], views[t.waypoint])
+                                                     for t in transitions]
     assert all(t.demonstrated for t in plan(AugmentConfig(enabled=False)))
     waypoint = torch.tensor([t.waypoint for t in transitions])
     nbv, nbp = demo_weights(transitions, True, False), demo_weights(transitions, False, False)
@@ -96,6 +97,18 @@ def test_the_nbv_imitates_the_demonstrated_view_only_and_balance_weighs_waypoint
         assert torch.equal(balanced > 0, nbv > 0 if views_only else nbp > 0)
     # unbalanced, the chains weigh the waypoints 16 : 18 : 25 rows (each earlier start repeats the later ones)
     assert torch.zeros(3).index_add_(0, waypoint, nbp).tolist() == [16.0, 18.0, 25.0]
+
+
+def test_without_tails_each_distinct_transition_is_stored_once_and_cut_chains_bootstrap():
+    released, once = plan(AugmentConfig(every_n=1)), plan(AugmentConfig(every_n=1, tails=False))
+    key = [(t.waypoint, t.start, t.view_frame) for t in once]
+    assert len(key) == len(set(key)) == 25 and set(key) == {(t.waypoint, t.start, t.view_frame) for t in released}
+    assert key[:3] == [(0, 0, 5), (1, 6, 7), (2, 8, 11)]  # the raw chain, whole
+    assert not any(t.cut for t in released) and not any(t.cut for t in once[:3])
+    for t in once[3:]:  # every other start on its own: terminal at the last waypoint, else cut
+        assert t.terminal == (t.waypoint == 2) and t.cut == (t.waypoint != 2)
+        assert t.next_view_frame == (7, 11, 12)[t.waypoint]
+        assert np.abs(t.next_roi - POSES[min(t.waypoint + 1, 2), :3]).max() <= 0.65 * AugmentConfig().crop_half_extent
 
 
 def test_bad_layout_is_rejected():
@@ -206,6 +219,7 @@ def test_motion_frames_are_start_states_towards_the_next_keyframe(config, count)
     assert len(motion) == (3 if config.enabled else 0)  # the first transition of each motion chain
     for t in motion:
         assert t.view_frame == t.start  # the camera stays where it is
+        assert not t.demonstrated  # staying mid-motion is no viewpoint decision of the demonstrator
         np.testing.assert_array_equal(t.view_label, M_CAMERAS[t.start])
         assert t.next_frame == (6 if t.waypoint == 0 else 9)
         assert t.waypoint == M_WAYPOINTS[t.start]

@@ -72,7 +72,7 @@ def test_profiles_override_scale_and_learning_rates_only():
                     nbp_margin_lambda=0.0, lr_schedule="constant", lr_warmup=0, nbv_lr=5e-4, nbp_lr=5e-4,
                     grad_clip=0.01, l1_lambda=1.0, n_step=1, tau=0.0025, batch_size=128, updates=40000, width=64,
                     replay_alpha=0.7, replay_beta=1.0, proprio_quaternion="w",
-                    demo_balance=False, voxel_head=False)
+                    demo_balance=False, voxel_head=False, augment_tails=True)
     assert {k: getattr(paper, k) for k in released} == released  # paper keeps the released objective exactly
     assert quick.width == PROFILES["quick"].overrides["width"] and quick.updates < paper.updates
     scale = PROFILES["quick"].lr_scale

@@ -20,7 +20,9 @@ for j = 0 and k_p[j-1] after.
 * **Chains.** As the released `fill_replay` (and C2FARM's), every start continues through all later
   waypoints: (s, v) of waypoint j is followed by the raw transitions of waypoints j+1 .. last, each
   with its own jitter, the last one terminal. So a later waypoint's transition is stored once per
-  earlier start, and every chain ends in the rewarded one.
+  earlier start, and every chain ends in the rewarded one. With `tails` off, each distinct transition
+  is stored once: the raw chain whole, every other start's transition alone, its chain cut (it
+  bootstraps from the next waypoint's view, as a timeout does).
 
 Per transition: ROI label = waypoint j's gripper position + uniform jitter of +-`roi_jitter` *
 `crop_half_extent` per axis (released: 0.65 * 0.15 m; C2FARM 0.75), drawn from the caller's seeded
@@ -79,6 +81,9 @@ class AugmentConfig:
     """Half side of the NBP crop (m); the jitter range is roi_jitter times it."""
     sweeps: bool = True
     """Sweep frames are distinct observations (active camera); False for fixed cameras."""
+    tails: bool = True
+    """Every start's chain goes on through the later waypoints' raw transitions (released), or, False, it stops after
+    its own transition, so each distinct transition is stored once (the cut chain bootstraps there)."""
 
     def __post_init__(self):
         if self.every_n < 1:
@@ -126,9 +131,12 @@ class DemoTransition:
     """Task reward: `TERMINAL_REWARD` at the last waypoint, else 0."""
     terminal: bool
     """The last waypoint: no bootstrap."""
+    cut: bool = False
+    """Its chain goes on to waypoint j + 1 but is not stored beyond it (`AugmentConfig.tails` off): it bootstraps."""
     demonstrated: bool = True
-    """Its viewpoint label is the demonstrator's for waypoint j (k_v[j]'s camera), not a sweep frame before it:
-    the rows the NBV's supervised terms imitate (`demo_weights`)."""
+    """A viewpoint decision the demonstrator made: the start is pre_j or a sweep frame (not a motion frame, where the
+    camera had been placed already) and the label is k_v[j]'s camera (not a sweep frame on the way to it). The rows
+    a viewpoint-choosing NBV's supervised terms imitate (`demo_weights`)."""
 
 
 def keyframe_pairs(stages: np.ndarray, keyframes: np.ndarray, waypoints: np.ndarray) -> list[KeyframePair]:
@@ -167,6 +175,9 @@ def plan_frames(pairs: list[KeyframePair], config: AugmentConfig) -> list[list[t
                 views = [v for v in p.sweep if v > s and v % config.every_n == 0]
                 chains.extend([(p.waypoint, s, v), *raw[j + 1:]] for v in (*views, p.view))
         chains.extend([(p.waypoint, m, m), *raw[j + 1:]] for m in p.motion)
+    if not config.tails:  # each distinct transition once: the raw chain whole, every other start on its own
+        heads = [c[0] for c in chains if c[0] not in raw]
+        chains = [raw, *([h] for h in dict.fromkeys(heads))]
     return chains
 
 
@@ -187,7 +198,10 @@ def plan_transitions(stages: np.ndarray, keyframes: np.ndarray, waypoints: np.nd
     last = len(pairs) - 1
     out = []
     for chain in plan_frames(pairs, config):
+        # a cut chain's last row still needs its next crop: the next waypoint's ROI, drawn as its raw row's is
         rois = [jittered_roi(pose_actions[j, :3], config, rng) for j, _, _ in chain]
+        if chain[-1][0] != last:
+            rois.append(jittered_roi(pose_actions[chain[-1][0] + 1, :3], config, rng))
         for k, (j, start, view) in enumerate(chain):
             terminal = j == last
             out.append(DemoTransition(
@@ -196,7 +210,8 @@ def plan_transitions(stages: np.ndarray, keyframes: np.ndarray, waypoints: np.nd
                 view_label=np.asarray(cameras[view], dtype=np.float32), roi_label=rois[k],
                 pose_label=pose_actions[j], next_roi=rois[k] if terminal else rois[k + 1],
                 reward=TERMINAL_REWARD if terminal else 0.0, terminal=terminal,
-                demonstrated=bool(np.allclose(cameras[view], cameras[pairs[j].view]))))
+                demonstrated=start == pairs[j].pre and bool(np.allclose(cameras[view], cameras[pairs[j].view])),
+                cut=not terminal and k == len(chain) - 1))
     return out
 
 
@@ -214,10 +229,12 @@ def plan_episode(episode, config: AugmentConfig, rng: np.random.Generator) -> li
 def demo_weights(plan: Sequence[DemoTransition], views: bool, balance: bool) -> torch.Tensor:
     """A layer's weights (T,) of a demo's planned rows in its supervised terms (margin, cross-entropy; BC), mean 1.
 
-    `views` (the NBV): only the rows whose viewpoint label is the demonstrator's (`DemoTransition.demonstrated`)
-    count; a sweep frame on the way to it is a row for TD, not a view to imitate (the sweep's frames from one
-    start are equally labelled, and imitating them all learns the plateau's mode). `balance`: each waypoint
-    weighs the same in sum (the chains store a later waypoint once per earlier start, so the first weighs least).
+    `views` (an NBV choosing viewpoints): only the demonstrator's viewpoint decisions count
+    (`DemoTransition.demonstrated`). A sweep frame on the way to its view is a row for TD, not a view to imitate:
+    the sweep's frames from one start are equally labelled, and imitating them all learns the plateau's mode. A
+    motion frame's "stay" is no decision, and there are many of them: imitated, they outvote the first view's move.
+    `balance`: each waypoint weighs the same in sum (the chains store a later waypoint once per earlier start, so
+    the first weighs least).
     """
     kept = torch.tensor([t.demonstrated or not views for t in plan], dtype=torch.float32)
     if balance:
@@ -328,8 +345,8 @@ def demo_rows(stack, episode: DemoEpisode, plan: Sequence[DemoTransition],
             **stack.nbp.layer_config.keys.row(
                 voxels=nbp_voxels.half(), proprio=nbp_proprio, voxel_index=nbp_index, head_bins=nbp_bins,
                 aux_reward=nbp_aux, next_voxels=next_voxels.half(), next_proprio=next_proprio),
-            stack.nbv.layer_config.keys.demo_weight: demo_weights(plan, True, cfg.demo_balance),
+            stack.nbv.layer_config.keys.demo_weight: demo_weights(plan, cfg.choose_view, cfg.demo_balance),
             stack.nbp.layer_config.keys.demo_weight: demo_weights(plan, False, cfg.demo_balance),
             TASK_REWARD.name: torch.tensor([x.reward for x in plan], dtype=torch.float32)}
     terminal = torch.tensor([x.terminal for x in plan])
-    return {k: v.cpu() for k, v in rows.items()}, terminal, torch.zeros(t, dtype=torch.bool)
+    return {k: v.cpu() for k, v in rows.items()}, terminal, torch.tensor([x.cut for x in plan], dtype=torch.bool)

@@ -39,7 +39,8 @@ LOSSES = ("td", "bc")
 
 ADDED_FIELD_DEFAULTS = {"nbv_margin_lambda": 0.0, "nbp_margin_lambda": 0.0, "margin": 0.8, "ce_lambda": 0.0,
                         "lr_schedule": "constant", "lr_warmup": 0, "roi_label_jitter": True,
-                        "proprio_quaternion": "w", "demo_balance": False, "voxel_head": False}
+                        "proprio_quaternion": "w", "demo_balance": False, "voxel_head": False,
+                        "augment_tails": True}
 """Fields added after run configs were first stored (run directories, exported submissions), with the values
 that train as those runs did: a stored config without them reads as these."""
 
@@ -63,6 +64,9 @@ class MethodConfig:
     augment_every_n: int
     """Stride of re-sampled start / post-NBV frames [frames]; 1 = every 10 deg sweep step (released: every 10 of
     1 deg)."""
+    augment_tails: bool
+    """Whether every demo start's chain goes on through the later waypoints (released: a later waypoint is stored once
+    per earlier start) or each distinct transition is stored once (`augment.AugmentConfig.tails`)."""
     roi_jitter: float
     """ROI label jitter as a fraction of the 0.15 m crop half extent [-] (released 0.65; C2FARM 0.75)."""
     roi_label_jitter: bool

@@ -18,7 +18,7 @@ from ota_skill.versions import task_version
 def augment_config(cfg: MethodConfig) -> augment.AugmentConfig:
     """The demo sampling of a method."""
     return augment.AugmentConfig(enabled=cfg.augmentation, every_n=cfg.augment_every_n, roi_jitter=cfg.roi_jitter,
-                                 sweeps=cfg.active)
+                                 sweeps=cfg.active, tails=cfg.augment_tails)
 
 
 def demo_store(task: str, root=DEFAULT_ROOT) -> DemoStore:
