@@ -86,7 +86,8 @@ def keyframe_accuracy(policy: TrainedPolicy, task: str, seeds: list[int], root=D
     view), the decoded target's distance (`nbp/chained_position_error_cm`), whether it is within 1.5 NBP voxels
     of the keyframe's on every axis (`nbp/chained_within_1`, what `nbp/voxel_within_1` allows) and the rotation's
     angle (`nbp/chained_rotation_error_deg`).
-    Depth 0: the ROI voxel (exact / within one) and, with viewpoint heads, the viewpoint bins. Each score is
+    Depth 0: the ROI voxel (exact / within one) and, with viewpoint heads, the viewpoint bins (exact, and within one:
+    `<head>_within_1`). Each score is
     also given apart for the final waypoint (`<layer>/final/<score>`, the rewarded transition), the
     others (`<layer>/other/<score>`, reached by value only through bootstrapping) and the first
     (`<layer>/first/<score>`, the one a closed loop must pass before any other), with their counts
@@ -123,7 +124,9 @@ def keyframe_accuracy(policy: TrainedPolicy, task: str, seeds: list[int], root=D
             add(f"{n}/voxel_within_1", ((index - label_index).abs() <= 1).all(-1))
             for h, head in enumerate(layer.layer_config.head_names):
                 add(f"{n}/{head}", bins[:, h] == label_bins[:, h])
-            if n != nbp_name:
+            if n != nbp_name:  # viewpoint bins within one (5 deg on the paper's grid)
+                for h, head in enumerate(layer.layer_config.head_names):
+                    add(f"{n}/{head}_within_1", (bins[:, h] - label_bins[:, h]).abs() <= 1)
                 continue
             add(f"{n}/rotation", (bins[:, :3] == label_bins[:, :3]).all(-1))
             add(f"{n}/rotation_error_deg",

@@ -31,10 +31,11 @@ FIT_SCORES = ("nbp/voxel", "nbp/voxel_within_1", "nbp/rotation", "nbp/rot_z", "n
               "nbp/position_error_cm", "nbp/chained_within_1", "nbp/chained_position_error_cm",
               "nbp/chained_rotation_error_deg", "nbp/would_execute",
               "nbv/voxel_within_1", "nbv/theta", "nbv/phi",
-              "nbp/first/chained_within_1", "nbp/first/rotation_error_deg", "nbv/first/phi")
+              "nbv/phi_within_1", "nbp/first/chained_within_1", "nbp/first/rotation_error_deg", "nbv/first/phi",
+              "nbv/first/phi_within_1")
 """What a fit is judged by: the NBP's voxel (exact, within one), rotation (all three bins, the yaw bin, the angle),
 gripper, the decoded target's distance, the same chained behind the depth-0 layer's own ROI, whether it would
-execute (held out only), and the NBV's ROI voxel and viewpoint bins; then the first waypoint's chained target,
+execute (held out only), and the NBV's ROI voxel and viewpoint bins (phi also within one bin); then the first waypoint's chained target,
 rotation and view apart (a closed loop passes it before any other, and the mean over waypoints hides it)."""
 
 
