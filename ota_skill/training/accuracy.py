@@ -86,10 +86,9 @@ def keyframe_accuracy(policy: TrainedPolicy, task: str, seeds: list[int], root=D
     view), the decoded target's distance (`nbp/chained_position_error_cm`), whether it is within 1.5 NBP voxels
     of the keyframe's on every axis (`nbp/chained_within_1`, what `nbp/voxel_within_1` allows) and the rotation's
     angle (`nbp/chained_rotation_error_deg`).
-    Depth 0: the ROI voxel (exact / within one) and, with viewpoint heads, the viewpoint bins (exact, and within one:
-    `<head>_within_1`). Each score is
-    also given apart for the final waypoint (`<layer>/final/<score>`, the rewarded transition), the
-    others (`<layer>/other/<score>`, reached by value only through bootstrapping) and the first
+    Depth 0: the ROI voxel (exact / within one) and, with viewpoint heads, the viewpoint bins (exact, and within
+    one: `<head>_within_1`). Each score is also given apart for the final waypoint (`<layer>/final/<score>`, the
+    rewarded transition), the others (`<layer>/other/<score>`, reached by value only through bootstrapping) and the first
     (`<layer>/first/<score>`, the one a closed loop must pass before any other), with their counts
     (`transitions/final`, `transitions/other`, `transitions/first`). Chance = one uniform guess.
     """
