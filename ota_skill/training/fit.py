@@ -35,8 +35,9 @@ FIT_SCORES = ("nbp/voxel", "nbp/voxel_within_1", "nbp/rotation", "nbp/rot_z", "n
               "nbv/first/phi_within_1")
 """What a fit is judged by: the NBP's voxel (exact, within one), rotation (all three bins, the yaw bin, the angle),
 gripper, the decoded target's distance, the same chained behind the depth-0 layer's own ROI, whether it would
-execute (held out only), and the NBV's ROI voxel and viewpoint bins (phi also within one bin); then the first waypoint's chained target,
-rotation and view apart (a closed loop passes it before any other, and the mean over waypoints hides it)."""
+execute (held out only), and the NBV's ROI voxel and viewpoint bins (phi also within one bin); then the first
+waypoint's chained target, rotation and view apart (a closed loop passes it before any other, and the mean over
+waypoints hides it)."""
 
 
 def fit_scores(policy: TrainedPolicy, task: str, demos: int, root=DEFAULT_ROOT, heldout: int = HELDOUT,
