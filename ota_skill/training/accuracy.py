@@ -88,8 +88,8 @@ def keyframe_accuracy(policy: TrainedPolicy, task: str, seeds: list[int], root=D
     angle (`nbp/chained_rotation_error_deg`).
     Depth 0: the ROI voxel (exact / within one) and, with viewpoint heads, the viewpoint bins (exact, and within
     one: `<head>_within_1`). Each score is also given apart for the final waypoint (`<layer>/final/<score>`, the
-    rewarded transition), the others (`<layer>/other/<score>`, reached by value only through bootstrapping) and the first
-    (`<layer>/first/<score>`, the one a closed loop must pass before any other), with their counts
+    rewarded transition), the others (`<layer>/other/<score>`, reached by value only through bootstrapping) and the
+    first (`<layer>/first/<score>`, the one a closed loop must pass before any other), with their counts
     (`transitions/final`, `transitions/other`, `transitions/first`). Chance = one uniform guess.
     """
     stack = policy.stack
