@@ -721,10 +721,14 @@ def test_fit_table_gives_each_check_s_fit_and_sr_and_the_training_scenes_at_the_
 
     (tmp_path / "open_drawer__c2f_front__quick-1000-ce_lambda10.0-roi_label_jitterfalse.curve.json").write_text(
         json.dumps([check(500, 0.875, 0.4), check(1000, 0.99, 0.7, end=True)]))
+    (tmp_path / "open_drawer__ours__quick-1000-ce_lambda10.0-seed2.curve.json").write_text(
+        json.dumps([{**check(1000, 1.0, 0.6, end=True), "fit/train/nbv/first/phi_within_1": 0.25}]))
     table = readme.fit_table(tmp_path).splitlines()
-    assert table[0] == "| task | method | variant | at 500 | at 1000 | SR on the training scenes |"
-    assert table[2] == ("| open_drawer | C2F (front) | ce_lambda10.0-roi_label_jitterfalse | 0.88 / 0.50, 5 deg, "
-                        "ROI 1.00; SR 0.4 | 0.99 / 0.50, 5 deg, ROI 1.00; SR 0.7 | 0.7 |")
+    assert table[0] == "| task | method | variant | seed | at 500 | at 1000 | SR on the training scenes |"
+    assert table[2] == ("| open_drawer | C2F (front) | ce_lambda10.0-roi_label_jitterfalse | 0 | 0.88 / 0.50, "
+                        "5 deg, ROI 1.00; SR 0.4 | 0.99 / 0.50, 5 deg, ROI 1.00; SR 0.7 | 0.7 |")
+    assert table[3] == ("| open_drawer | Ours (active) | ce_lambda10.0 | 2 |  | 1.00 / 0.50, 5 deg, ROI 1.00, "
+                        "view 1 0.25; SR 0.6 | 0.7 |")
     (tmp_path / "not_a_curve.curve.json").write_text("[]")
     with pytest.raises(ValueError, match="not a learning curve"):
         readme.fit_table(tmp_path)

@@ -72,7 +72,8 @@ def test_profiles_override_scale_and_learning_rates_only():
                     nbp_margin_lambda=0.0, lr_schedule="constant", lr_warmup=0, nbv_lr=5e-4, nbp_lr=5e-4,
                     grad_clip=0.01, l1_lambda=1.0, n_step=1, tau=0.0025, batch_size=128, updates=40000, width=64,
                     replay_alpha=0.7, replay_beta=1.0, proprio_quaternion="w",
-                    demo_balance=False, voxel_head=False, augment_tails=True)
+                    demo_balance=False, voxel_head=False, augment_tails=True,
+                    demo_keyframes=0)
     assert {k: getattr(paper, k) for k in released} == released  # paper keeps the released objective exactly
     assert quick.width == PROFILES["quick"].overrides["width"] and quick.updates < paper.updates
     scale = PROFILES["quick"].lr_scale
@@ -246,6 +247,28 @@ def test_the_cosine_schedule_sets_each_update_s_learning_rate(tmp_path):
         trainer.close()
     expected = [0.5, 1.0, *(0.5 * (1 + math.cos(math.pi * k / (cfg.updates - 2))) for k in range(cfg.updates - 2))]
     assert [r[0] for r in rates] == pytest.approx(expected) and [r[1] for r in rates] == pytest.approx(expected)
+
+
+def test_demo_keyframes_ride_beside_every_prioritised_batch(tmp_path):
+    import numpy as np
+
+    from ota_skill.training.demo_replay import demo_episodes
+    from ota_skill.training.trainer import Trainer
+    prof = replace(PROFILES["smoke"], overrides={**PROFILES["smoke"].overrides, "demo_keyframes": 3, "online": False})
+    cfg = resolve("ours", prof)
+    trainer = Trainer(cfg, prof, tmp_path, np.random.default_rng(0), "cpu", None)
+    seen, update = [], trainer.stack.update
+    trainer.stack.update = lambda step, batch: seen.append(batch["indices"].shape[0]) or update(step, batch)
+    try:
+        episodes = demo_episodes(TASK, cfg.demos)
+        trainer.fill(TASK, episodes, np.random.default_rng(1))
+        assert len(trainer.keyframes) == sum(len(ep.pose_actions) for ep in episodes)  # one row per waypoint
+        trainer.update()
+    finally:
+        trainer.close()
+    assert seen == [cfg.batch_size + 3]
+    with pytest.raises(ValueError, match="demo_keyframes"):
+        replace(cfg, demos=0)
 
 
 class Kill(Exception):

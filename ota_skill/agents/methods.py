@@ -40,7 +40,7 @@ LOSSES = ("td", "bc")
 ADDED_FIELD_DEFAULTS = {"nbv_margin_lambda": 0.0, "nbp_margin_lambda": 0.0, "margin": 0.8, "ce_lambda": 0.0,
                         "lr_schedule": "constant", "lr_warmup": 0, "roi_label_jitter": True,
                         "proprio_quaternion": "w", "demo_balance": False, "voxel_head": False,
-                        "augment_tails": True}
+                        "augment_tails": True, "demo_keyframes": 0}
 """Fields added after run configs were first stored (run directories, exported submissions), with the values
 that train as those runs did: a stored config without them reads as these."""
 
@@ -64,6 +64,9 @@ class MethodConfig:
     augment_every_n: int
     """Stride of re-sampled start / post-NBV frames [frames]; 1 = every 10 deg sweep step (released: every 10 of
     1 deg)."""
+    demo_keyframes: int
+    """Raw keyframe transitions of the demos (the demonstrator's own decisions, no augmentation), drawn uniformly, added
+    to every update's prioritised batch [rows] (released 0: the batch is the prioritised sample only)."""
     augment_tails: bool
     """Whether every demo start's chain goes on through the later waypoints (released: a later waypoint is stored once
     per earlier start) or each distinct transition is stored once (`augment.AugmentConfig.tails`)."""
@@ -177,6 +180,8 @@ class MethodConfig:
             raise ValueError(f"{self.name}: unknown viewpoint grid {self.viewpoint_grid!r} ({sorted(GRIDS)})")
         if self.n_step < 1:
             raise ValueError(f"{self.name}: n_step must be >= 1, got {self.n_step}")
+        if self.demo_keyframes < 0 or (self.demo_keyframes and not self.demos):
+            raise ValueError(f"{self.name}: demo_keyframes must be >= 0, and needs demos")
         if self.demos < 0 or self.updates < 0 or self.batch_size < 1 or self.replay_capacity < 1:
             raise ValueError(f"{self.name}: demos/updates must be >= 0, batch_size/replay_capacity >= 1")
         if not self.online and self.demos == 0:

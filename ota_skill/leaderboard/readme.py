@@ -207,7 +207,8 @@ def fit_table(folder: Path) -> str:
     """How each run of `folder` fits its demos and succeeds at every check (`benchmarks/learning_curve.py
     --updates 1000 --every 250 --episodes 10 --execute --breakdown 10 --set ...`): per check, NBP within one voxel on
     the training / held-out demos, the mean rotation error on the training demos, the depth-0 ROI within one voxel
-    on the training demos and SR on the evaluation seeds; last, SR on the training scenes at the end."""
+    on the training demos (and, where the run scored it, the first view's azimuth within one bin) and SR on the
+    evaluation seeds; last, SR on the training scenes at the end."""
     rows = []
     for path in sorted(folder.glob("*.curve.json")):
         if not (m := CURVE_NAME.match(path.name)):
@@ -216,11 +217,13 @@ def fit_table(folder: Path) -> str:
 
         def cell(c: dict) -> str:
             fit = " / ".join(_round(c[f"fit/{part}/nbp/voxel_within_1"], 2) for part in ("train", "heldout"))
+            view = c.get("fit/train/nbv/first/phi_within_1")
+            view = "" if view is None else f", view 1 {_round(view, 2)}"
             return (f"{fit}, {_round(c['fit/train/nbp/rotation_error_deg'], 0)} deg, "
-                    f"ROI {_round(c['fit/train/nbv/voxel_within_1'], 2)}; SR {_round(c['eval/sr'], 1)}")
+                    f"ROI {_round(c['fit/train/nbv/voxel_within_1'], 2)}{view}; SR {_round(c['eval/sr'], 1)}")
 
         rows.append({"task": m["task"], "method": paper_name.get(m["method"], m["method"]),
-                     "variant": m["sets"].lstrip("-") or "standard's settings",
+                     "variant": m["sets"].lstrip("-") or "standard's settings", "seed": int(m["seed"] or 0),
                      **{f"at {c['updates']}": cell(c) for c in curve},
                      "SR on the training scenes": _round(curve[-1]["train_scenes/sr"], 1)
                      if "train_scenes/sr" in curve[-1] else ""})
@@ -321,6 +324,7 @@ README_TABLES: dict[str, tuple[str, Callable[[Path], str]]] = {
     "phases": ("benchmarks/results/phases.csv", phases_table),
     "seed_grid": ("benchmarks/results/four_seeds.csv", seed_grid_table),
     "fit": ("benchmarks/results/fit", fit_table),
+    "fit_weights": ("benchmarks/results/fit_weights", fit_table),
     "standard_compute": ("leaderboard/results.csv", standard_compute_table),
     "snapshot": ("leaderboard/results.csv", snapshot_table),
     "profiles": ("ota_skill/training/profiles.py", profiles_table),

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from dataclasses import replace
+
 import numpy as np
 
 from ota_skill import tasks
@@ -41,12 +43,14 @@ def demo_views(env, task: str, root=DEFAULT_ROOT) -> DemoViews:
 
 
 def fill_demos(stack: Stack, replay: PrioritizedReplayBuffer, episodes: list, rng: np.random.Generator,
-               views: DemoViews | None = None) -> int:
+               views: DemoViews | None = None, augmented: bool = True) -> int:
     """Add every demo's planned transitions (with the method's n-step returns) to the replay; returns how many.
-    A fixed-camera stack needs `views`, its cameras' pictures of the demo states."""
+    A fixed-camera stack needs `views`, its cameras' pictures of the demo states; `augmented` False adds the raw
+    keyframe transitions only (the demonstrator's own decisions)."""
     added = 0
+    config = replace(augment_config(stack.config), enabled=augmented and stack.config.augmentation)
     for ep in episodes:
-        plan = augment.plan_episode(ep, augment_config(stack.config), rng)
+        plan = augment.plan_episode(ep, config, rng)
         replay.add(*stack.n_step_rows(*augment.demo_rows(stack, ep, plan, views)))
         added += len(plan)
     return added

@@ -111,7 +111,7 @@ class Trainer:
         self.replay = PrioritizedReplayBuffer(self.stack.replay_elements(), cfg.replay_capacity, cfg.replay_alpha,
                                               cfg.replay_beta, rng=replay_rng)
         self.counters = Counters()
-        self.env = self.online_env = self.runner = self.log = self.bar = None
+        self.env = self.online_env = self.runner = self.log = self.bar = self.keyframes = None
         self.task, self.demo_root = "", DEFAULT_ROOT
         self.clock = time.time()
 
@@ -127,6 +127,11 @@ class Trainer:
             self.online_env = self.env if n == 1 else make_env(task, self.cfg.camera_set, n)
         views = None if self.cfg.active else demo_views(self.env, task, demo_root)
         self.counters.demo_transitions = fill_demos(self.stack, self.replay, episodes, demo_rng, views)
+        if self.cfg.demo_keyframes and episodes:  # the demonstrator's own decisions beside every prioritised batch
+            self.keyframes = PrioritizedReplayBuffer(self.stack.replay_elements(),
+                                                     sum(len(ep.pose_actions) for ep in episodes), rng=self.replay_rng)
+            fill_demos(self.stack, self.keyframes, episodes, np.random.default_rng(demo_rng.integers(2**32)), views,
+                       augmented=False)
 
     def restore(self) -> None:
         """Weights, optimisers, the torch and replay RNGs and the counters from the run's checkpoint."""
@@ -170,11 +175,16 @@ class Trainer:
                                "and no online episodes")
 
     def update(self) -> dict[str, float]:
-        """One update of the stack on a prioritised batch; the batch's priorities follow its TD errors."""
-        batch = self.replay.sample(self.cfg.batch_size)
+        """One update of the stack on a prioritised batch (and `demo_keyframes` uniform keyframe rows beside it); the
+        prioritised rows' priorities follow their TD errors."""
+        n = self.cfg.batch_size
+        batch = self.replay.sample(n)
+        if self.keyframes is not None:
+            extra = self.keyframes.sample(self.cfg.demo_keyframes)
+            batch = {k: torch.cat([v, extra[k]]) for k, v in batch.items()}
         logs = self.stack.update(self.counters.updates, batch)
         if self.stack.priorities is not None:
-            self.replay.update_priorities(batch["indices"], self.stack.priorities.detach().cpu())
+            self.replay.update_priorities(batch["indices"][:n], self.stack.priorities.detach().cpu()[:n])
         self.counters.updates += 1
         self.counters.wall_s = time.time() - self.clock
         return logs
