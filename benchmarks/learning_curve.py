@@ -1,7 +1,7 @@
 """How a method fits its demos and succeeds against updates, at the quick profile's scale.
 
 Run: python3 benchmarks/learning_curve.py [--task press_switch] [--method ours] [--seed 0] [--updates 1000]
-     [--every 250] [--episodes 10] [--execute] [--breakdown 10] [--set FIELD=VALUE ...]
+     [--every 250] [--episodes 10] [--execute] [--breakdown 10] [--recipe] [--set FIELD=VALUE ...]
 Trains with the `quick` settings (width 16, batch 8, 4x learning rates, its replay and demo sampling) but `--updates`
 updates (1000: `standard`'s run), and after every `--every` updates scores the greedy layers on the keyframe actions
 of its own training demos (seeds 0-29) and of `--heldout` demos after them (`training.fit.fit_scores`: ``fit/train/...``
@@ -16,7 +16,8 @@ seconds of training up to that checkpoint (setup and the update loop with its on
 the checks themselves left out), the axis of a learning-per-CPU-second comparison. This is the
 measurement behind docs/results.md's "what more updates buy"; on 2 CPU cores Ours on press_switch takes
 0.3-0.45 s per update, both layers and the online episodes included (2000 updates with four
-checks of 30 keyframes and 10 evaluation episodes each: 13.2 min). `--set FIELD=VALUE` overrides
+checks of 30 keyframes and 10 evaluation episodes each: 13.2 min). `--recipe` trains with `profiles.CPU_RECIPE`
+(the run named `quick-<updates>-recipe-...`). `--set FIELD=VALUE` overrides
 further method-config fields (JSON values, taken as they are: a learning rate set here is not scaled)
 for diagnostics; the run is then named after them.
 """
@@ -38,7 +39,7 @@ from ota_skill.agents.stack import load_policy
 from ota_skill.demos.storage import DEFAULT_ROOT
 from ota_skill.evaluation import evaluator, metrics
 from ota_skill.training.fit import HELDOUT, fit_scores, scene_keyframes, step_table, waypoint_table
-from ota_skill.training.profiles import PROFILES
+from ota_skill.training.profiles import CPU_RECIPE, PROFILES
 from ota_skill.training.trainer import train
 from ota_skill.utils.files import atomic_write_text
 
@@ -79,6 +80,8 @@ def main() -> None:
     p.add_argument("--episodes", type=int, default=0,
                    help="also run this many episodes of the evaluation protocol at every check (bench seeds)")
     p.add_argument("--threads", type=int, default=1, help="torch CPU threads (default 1, as a grid's Ray worker)")
+    p.add_argument("--recipe", action="store_true",
+                   help="train with the CPU recipe (`profiles.CPU_RECIPE`; --set overrides it)")
     p.add_argument("--set", nargs="*", default=[], metavar="FIELD=VALUE",
                    help="further method-config overrides (JSON values, or a bare name), e.g. nbp_lr=0.002")
     args = p.parse_args()
@@ -89,10 +92,11 @@ def main() -> None:
     if bad := [kv for kv in args.set if "=" not in kv or kv.split("=", 1)[0] not in known]:
         p.error(f"--set takes FIELD=VALUE with a MethodConfig field; got {bad}")
     sets = dict(kv.split("=", 1) for kv in args.set)
-    values = {k: _value(v) for k, v in sets.items()}
+    values = {**(CPU_RECIPE if args.recipe else {}), **{k: _value(v) for k, v in sets.items()}}
     quick = PROFILES["quick"]
     seed_tag = [f"seed{args.seed}"] if args.seed else []
-    name = "-".join([f"quick-{args.updates}", *(f"{k}{v}" for k, v in sets.items()), *seed_tag])
+    name = "-".join([f"quick-{args.updates}", *(["recipe"] if args.recipe else []),
+                     *(f"{k}{v}" for k, v in sets.items()), *seed_tag])
     profile = replace(quick, name=name, overrides={**quick.overrides, "updates": args.updates, **values},
                       checkpoint_every=args.every)
     run_dir = Path(args.run_dir) / f"{args.task}__{args.method}__{name}"

@@ -17,7 +17,7 @@ from ota_skill.agents.stack import Stack, TrainedPolicy, load_policy
 from ota_skill.sim.active_env import Phase
 from ota_skill.train import main
 from ota_skill.training.config import resolve, run_config
-from ota_skill.training.profiles import PROFILES
+from ota_skill.training.profiles import CPU_RECIPE, PROFILES
 from ota_skill.training.trainer import train
 
 TASK = "press_switch"
@@ -247,6 +247,15 @@ def test_the_cosine_schedule_sets_each_update_s_learning_rate(tmp_path):
         trainer.close()
     expected = [0.5, 1.0, *(0.5 * (1 + math.cos(math.pi * k / (cfg.updates - 2))) for k in range(cfg.updates - 2))]
     assert [r[0] for r in rates] == pytest.approx(expected) and [r[1] for r in rates] == pytest.approx(expected)
+
+
+def test_the_cpu_recipe_changes_released_fields_of_every_method_and_paper_keeps_them():
+    released = load_method("ours")
+    assert all(getattr(released, k) != v for k, v in CPU_RECIPE.items())  # each entry is a change
+    for method in names.METHODS:
+        cfg = replace(resolve(method, "standard"), **CPU_RECIPE)  # every method takes it (validated on replace)
+        assert {k: getattr(cfg, k) for k in CPU_RECIPE} == CPU_RECIPE
+        assert all(getattr(resolve(method, "paper"), k) == getattr(released, k) for k in CPU_RECIPE)
 
 
 def test_demo_keyframes_ride_beside_every_prioritised_batch(tmp_path):

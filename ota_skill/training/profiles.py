@@ -63,6 +63,14 @@ held-out keyframes more often than width 8 or batch 16 at every training budget 
 the grid's budget (docs/results.md, "The quick scale"), for 250 updates: the training CPU (about 2.4 min) that lets
 the grid (8 methods x 8 tasks x 3 seeds) run in two sittings of 2.5 h on 2 cores."""
 
+CPU_RECIPE = dict(ce_lambda=10.0, roi_label_jitter=False, lr_schedule="cosine", lr_warmup=50,
+                  proprio_quaternion="largest", demo_keyframes=4)
+"""The learning recipe measured at standard's settings (docs/results.md, "Fitting the demos"), one for every Q-attention
+method (BC keeps its loss): cross-entropy beside TD, the depth-0 label without the ROI jitter, warm-up and a cosine
+schedule, a quaternion sign steady for a tool pointing down, and four of the demonstrator's keyframe decisions beside
+every batch. Not in `quick` or `standard` until their grids run on it (their budget lines describe the committed
+rows); ``benchmarks/learning_curve.py --recipe`` trains with it."""
+
 PROFILES: dict[str, Profile] = {
     "smoke": Profile("smoke", dict(width=8, latent=4, dense_feats=32, batch_size=4, updates=6, replay_capacity=256,
                                    replay_ratio=12, warmup=4, augment_every_n=4, occupancy_stride=8,
