@@ -134,9 +134,9 @@ class DemoTransition:
     cut: bool = False
     """Its chain goes on to waypoint j + 1 but is not stored beyond it (`AugmentConfig.tails` off): it bootstraps."""
     demonstrated: bool = True
-    """A viewpoint decision the demonstrator made: the start is pre_j or a sweep frame (not a motion frame, where the
-    camera had been placed already) and the label is k_v[j]'s camera (not a sweep frame on the way to it). The rows
-    a viewpoint-choosing NBV's supervised terms imitate (`demo_weights`)."""
+    """A viewpoint decision the demonstrator made: the start is pre_j, where it decided (a sweep or motion frame is a
+    state it passed through), and the label is k_v[j]'s camera (not a sweep frame on the way to it). The rows a
+    viewpoint-choosing NBV's supervised terms imitate (`demo_weights`)."""
 
 
 def keyframe_pairs(stages: np.ndarray, keyframes: np.ndarray, waypoints: np.ndarray) -> list[KeyframePair]:
@@ -229,10 +229,11 @@ def plan_episode(episode, config: AugmentConfig, rng: np.random.Generator) -> li
 def demo_weights(plan: Sequence[DemoTransition], views: bool, balance: bool) -> torch.Tensor:
     """A layer's weights (T,) of a demo's planned rows in its supervised terms (margin, cross-entropy; BC), mean 1.
 
-    `views` (an NBV choosing viewpoints): only the demonstrator's viewpoint decisions count
-    (`DemoTransition.demonstrated`). A sweep frame on the way to its view is a row for TD, not a view to imitate:
-    the sweep's frames from one start are equally labelled, and imitating them all learns the plateau's mode. A
-    motion frame's "stay" is no decision, and there are many of them: imitated, they outvote the first view's move.
+    `views` (an NBV choosing viewpoints): only the demonstrator's viewpoint decisions count, pre_j to k_v[j]
+    (`DemoTransition.demonstrated`); the other rows are TD rows for it. A sweep frame on the way to the view is no
+    view to imitate: the sweep's frames from one start are equally labelled, and imitating them all learns the
+    plateau's mode. Sweep and motion starts are states the demonstrator passed through, and their many "go on" and
+    "stay" labels outvoted the first view's move.
     `balance`: each waypoint weighs the same in sum (the chains store a later waypoint once per earlier start, so
     the first weighs least).
     """
