@@ -123,9 +123,9 @@ def keyframe_accuracy(policy: TrainedPolicy, task: str, seeds: list[int], root=D
             add(f"{n}/voxel_within_1", ((index - label_index).abs() <= 1).all(-1))
             for h, head in enumerate(layer.layer_config.head_names):
                 add(f"{n}/{head}", bins[:, h] == label_bins[:, h])
-            if n != nbp_name:  # viewpoint bins within one (5 deg on the paper's grid)
-                for h, head in enumerate(layer.layer_config.head_names):
+                if n != nbp_name:  # viewpoint bins within one (5 deg on the paper's grid)
                     add(f"{n}/{head}_within_1", (bins[:, h] - label_bins[:, h]).abs() <= 1)
+            if n != nbp_name:
                 continue
             add(f"{n}/rotation", (bins[:, :3] == label_bins[:, :3]).all(-1))
             add(f"{n}/rotation_error_deg",
