@@ -223,3 +223,47 @@ def test_motion_frames_are_start_states_towards_the_next_keyframe(config, count)
         np.testing.assert_array_equal(t.view_label, M_CAMERAS[t.start])
         assert t.next_frame == (6 if t.waypoint == 0 else 9)
         assert t.waypoint == M_WAYPOINTS[t.start]
+
+
+def test_scene_shift_moves_each_augmented_chain_as_one_and_never_the_raw_transitions():
+    released, moved = plan(AugmentConfig(every_n=1)), plan(AugmentConfig(every_n=1, shift=0.05))
+    assert not any(t.shift.any() for t in released) and len(moved) == len(released)
+    assert not any(t.shift.any() for t in plan(AugmentConfig(enabled=False, shift=0.05)))
+    chains, chain = [], []
+    for t in moved:  # every chain ends in its terminal row
+        chain.append(tuple(t.shift))
+        if t.terminal:
+            chains.append(chain)
+            chain = []
+    assert all(len(set(c)) == 1 for c in chains) and len({c[0] for c in chains}) == len(chains)
+    assert max(np.abs(t.shift).max() for t in moved) <= 0.05
+    with pytest.raises(ValueError, match="shift"):
+        AugmentConfig(shift=0.2)
+
+
+def test_shifted_rows_show_the_scene_moved_and_their_labels_moved_with_it(press_switch_demo):
+    from dataclasses import replace
+
+    from ota_skill.agents.stack import Stack
+    from ota_skill.training.config import resolve
+
+    cfg = resolve("ours_no_align", "smoke")  # world-aligned grids: a move of one depth-0 voxel is a roll by one
+    stack = Stack(cfg)
+    stack.build(training=True)
+    raw = plan_episode(press_switch_demo, AugmentConfig(enabled=False), np.random.default_rng(0))
+    voxel = 1.0 / stack.nbv.layer_config.voxel_size
+    step = np.array([voxel, 0.0, 0.0], dtype=np.float32)
+    rows, shifted = (demo_rows(stack, press_switch_demo, [replace(t, shift=s * step) for t in raw])[0] for s in (0, 1))
+    occupied = rows["nbv_voxels"][:, 9].float() > 0
+    moved = shifted["nbv_voxels"][:, 9].float() > 0
+    inner = (slice(None), slice(1, -1))
+    assert occupied.any() and (moved[inner] == occupied.roll(1, dims=1)[inner]).float().mean() > 0.99
+    assert torch.equal(shifted["nbv_voxel_index"][:, 0], rows["nbv_voxel_index"][:, 0] + 1)
+    assert torch.equal(shifted["nbv_voxel_index"][:, 1:], rows["nbv_voxel_index"][:, 1:])
+    position = slice(3, 6)
+    torch.testing.assert_close(shifted["nbv_proprio"][:, position] - rows["nbv_proprio"][:, position],
+                               torch.from_numpy(step).expand(len(raw), 3))
+    for key in ("nbp_voxel_index", "nbp_head_bins", "nbv_head_bins"):  # the crop moved with its ROI
+        assert torch.equal(shifted[key], rows[key]), key
+    with pytest.raises(ValueError, match="demo_shift"):
+        replace(cfg, demo_shift=0.3)

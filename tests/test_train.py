@@ -73,7 +73,7 @@ def test_profiles_override_scale_and_learning_rates_only():
                     grad_clip=0.01, l1_lambda=1.0, n_step=1, tau=0.0025, batch_size=128, updates=40000, width=64,
                     replay_alpha=0.7, replay_beta=1.0, proprio_quaternion="w",
                     demo_balance=False, voxel_head=False, augment_tails=True,
-                    demo_keyframes=0)
+                    demo_keyframes=0, demo_shift=0.0)
     assert {k: getattr(paper, k) for k in released} == released  # paper keeps the released objective exactly
     assert quick.width == PROFILES["quick"].overrides["width"] and quick.updates < paper.updates
     scale = PROFILES["quick"].lr_scale

@@ -33,6 +33,11 @@ the chain (the NBP's next crop). The auxiliary rewards of a demo transition (`re
 target as the ROI: r_e = E(start view) - E(post-NBV view), r_i = +0.02 when that ROI is non-empty in the post-NBV
 view.
 
+**Scene shift** (PerAct's and RVT's translation augmentation; off as released): with `shift` > 0 every augmented
+chain is moved by its own uniform translation, points, tool position and labels alike (`DemoTransition.shift`,
+applied in `demo_rows`), so the grids see each demo state at many offsets to their voxels. The raw keyframe
+transitions (augmentation off) are never moved.
+
 The recorder sweeps in 10 deg steps, so every sweep frame here is what the authors' every-10th
 frame of a 1 deg sweep gives (their `demo_augmentation_every_n = 10`): `every_n = 1` matches it.
 For fixed cameras (`sweeps=False`) a sweep frame shows the same scene as pre_j, so the starts are the
@@ -45,13 +50,14 @@ stored states for fixed-camera methods (`demos.views`, rendered once per demo fr
 from __future__ import annotations
 
 from collections.abc import Mapping, Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 import torch
 
 from ota_skill.agents import rewards
-from ota_skill.agents.qattention import TASK_REWARD
+from ota_skill.agents.methods import MAX_DEMO_SHIFT
+from ota_skill.agents.qattention import PROPRIO_POSITION, TASK_REWARD
 from ota_skill.demos.record import STAGES, DemoEpisode, Frame
 from ota_skill.demos.views import DemoViews
 from ota_skill.vision.occupancy import OccupancyConfig
@@ -84,12 +90,17 @@ class AugmentConfig:
     tails: bool = True
     """Every start's chain goes on through the later waypoints' raw transitions (released), or, False, it stops after
     its own transition, so each distinct transition is stored once (the cut chain bootstraps there)."""
+    shift: float = 0.0
+    """Largest translation per axis of an augmented chain's scene and labels (m): each chain is moved by its own
+    U(-shift, shift)^3 (0: the recorded scene, no draw)."""
 
     def __post_init__(self):
         if self.every_n < 1:
             raise ValueError(f"every_n must be >= 1, got {self.every_n}")
         if not 0.0 <= self.roi_jitter < 1.0:
             raise ValueError(f"roi_jitter must lie in [0, 1), got {self.roi_jitter}")
+        if not 0.0 <= self.shift <= MAX_DEMO_SHIFT:
+            raise ValueError(f"shift must lie in [0, {MAX_DEMO_SHIFT}] m, got {self.shift}")
 
 
 @dataclass(frozen=True)
@@ -137,6 +148,9 @@ class DemoTransition:
     """A viewpoint decision the demonstrator made: the start is pre_j, where it decided (a sweep or motion frame is a
     state it passed through), and the label is k_v[j]'s camera (not a sweep frame on the way to it). The rows a
     viewpoint-choosing NBV's supervised terms imitate (`demo_weights`)."""
+    shift: np.ndarray = field(default_factory=lambda: np.zeros(3, dtype=np.float32))
+    """Translation (3,) m of the whole transition, scene and labels alike, in `demo_rows` (`AugmentConfig.shift`); the
+    labels here stay in the recorded scene's frame."""
 
 
 def keyframe_pairs(stages: np.ndarray, keyframes: np.ndarray, waypoints: np.ndarray) -> list[KeyframePair]:
@@ -202,6 +216,9 @@ def plan_transitions(stages: np.ndarray, keyframes: np.ndarray, waypoints: np.nd
         rois = [jittered_roi(pose_actions[j, :3], config, rng) for j, _, _ in chain]
         if chain[-1][0] != last:
             rois.append(jittered_roi(pose_actions[chain[-1][0] + 1, :3], config, rng))
+        shift = np.zeros(3, dtype=np.float32)
+        if config.enabled and config.shift > 0:  # one move per chain: its rows bootstrap from each other
+            shift = rng.uniform(-config.shift, config.shift, 3).astype(np.float32)
         for k, (j, start, view) in enumerate(chain):
             terminal = j == last
             out.append(DemoTransition(
@@ -211,7 +228,7 @@ def plan_transitions(stages: np.ndarray, keyframes: np.ndarray, waypoints: np.nd
                 pose_label=pose_actions[j], next_roi=rois[k] if terminal else rois[k + 1],
                 reward=TERMINAL_REWARD if terminal else 0.0, terminal=terminal,
                 demonstrated=start == pairs[j].pre and bool(np.allclose(cameras[view], cameras[pairs[j].view])),
-                cut=not terminal and k == len(chain) - 1))
+                cut=not terminal and k == len(chain) - 1, shift=shift))
     return out
 
 
@@ -318,15 +335,28 @@ def demo_rows(stack, episode: DemoEpisode, plan: Sequence[DemoTransition],
 
     start, view, nxt, next_view = col("start"), col("view_frame"), col("next_frame"), col("next_view_frame")
     inp = stack.inputs(obs)
-    scene_voxels, scene_proprio = stack.nbv.inputs(inp)
+    shift = label("shift")
+
+    def moved(frame: torch.Tensor) -> dict[str, torch.Tensor]:
+        """The rows' inputs of their frames `frame` (T,), points and tool moved by each row's shift."""
+        rows = _take(inp, frame)
+        rows["points"] = rows["points"] + shift[:, None].to(rows["points"])
+        rows["proprio"] = rows["proprio"].clone()
+        rows["proprio"][:, PROPRIO_POSITION] += shift.to(rows["proprio"])
+        return rows
+
+    scene_voxels, scene_proprio = stack.nbv.inputs(moved(start))
+    next_scene_voxels, next_scene_proprio = stack.nbv.inputs(moved(nxt))
     views = inp["view"]
-    index, bins, centre = stack.encode_roi(label("roi_label"), label("view_label"), views[start])
+    pose_label = label("pose_label")
+    pose_label[:, :3] += shift
+    index, bins, centre = stack.encode_roi(label("roi_label") + shift, label("view_label"), views[start])
     if not cfg.roi_label_jitter:  # the depth-0 label is the waypoint's own voxel; the jitter moves the crop only
-        index, bins, _ = stack.encode_roi(label("pose_label")[:, :3], label("view_label"), views[start])
-    nbp_voxels, nbp_proprio = stack.nbp_inputs(_take(inp, view), centre)
-    nbp_index, nbp_bins = stack.nbp.encode(label("pose_label"), centre, views[view])
-    _, _, next_centre = stack.encode_roi(label("next_roi"), views[next_view], views[nxt])
-    next_voxels, next_proprio = stack.nbp_inputs(_take(inp, next_view), next_centre)
+        index, bins, _ = stack.encode_roi(pose_label[:, :3], label("view_label"), views[start])
+    nbp_voxels, nbp_proprio = stack.nbp_inputs(moved(view), centre)
+    nbp_index, nbp_bins = stack.nbp.encode(pose_label, centre, views[view])
+    _, _, next_centre = stack.encode_roi(label("next_roi") + shift, views[next_view], views[nxt])
+    next_voxels, next_proprio = stack.nbp_inputs(moved(next_view), next_centre)
 
     t = len(plan)
     nbv_aux, nbp_aux = torch.zeros(t), torch.zeros(t)
@@ -341,8 +371,8 @@ def demo_rows(stack, episode: DemoEpisode, plan: Sequence[DemoTransition],
             before, after = stats.entropy_of(start, target, cfg.roi_size), stats.entropy_of(view, target, cfg.roi_size)
             nbv_aux += rewards.entropy_reward(before, after, cfg.entropy_k)
     rows = {**stack.nbv.layer_config.keys.row(
-                voxels=scene_voxels[start].half(), proprio=scene_proprio[start], voxel_index=index, head_bins=bins,
-                aux_reward=nbv_aux, next_voxels=scene_voxels[nxt].half(), next_proprio=scene_proprio[nxt]),
+                voxels=scene_voxels.half(), proprio=scene_proprio, voxel_index=index, head_bins=bins,
+                aux_reward=nbv_aux, next_voxels=next_scene_voxels.half(), next_proprio=next_scene_proprio),
             **stack.nbp.layer_config.keys.row(
                 voxels=nbp_voxels.half(), proprio=nbp_proprio, voxel_index=nbp_index, head_bins=nbp_bins,
                 aux_reward=nbp_aux, next_voxels=next_voxels.half(), next_proprio=next_proprio),

@@ -33,6 +33,8 @@ BASELINES_DIR = resources.files("ota_skill") / "baselines"
 """Where the method JSONs live: package data in `ota_skill/baselines/` (the repository's `baselines/` links there)."""
 QUATERNION_SIGNS = ("w", "largest")
 """Sign rules of the proprio's tool quaternion (`discretise.signed_quaternion`)."""
+MAX_DEMO_SHIFT = 0.125
+"""Largest `MethodConfig.demo_shift` (m): PerAct's and RVT's +-0.125 m; more moves a task out of the 1 m scene grid."""
 LOSSES = ("td", "bc")
 """Training losses: `td` = double-DQN from prioritised replay; `bc` = supervised cross-entropy on demos."""
 
@@ -40,7 +42,7 @@ LOSSES = ("td", "bc")
 ADDED_FIELD_DEFAULTS = {"nbv_margin_lambda": 0.0, "nbp_margin_lambda": 0.0, "margin": 0.8, "ce_lambda": 0.0,
                         "lr_schedule": "constant", "lr_warmup": 0, "roi_label_jitter": True,
                         "proprio_quaternion": "w", "demo_balance": False, "voxel_head": False,
-                        "augment_tails": True, "demo_keyframes": 0}
+                        "augment_tails": True, "demo_keyframes": 0, "demo_shift": 0.0}
 """Fields added after run configs were first stored (run directories, exported submissions), with the values
 that train as those runs did: a stored config without them reads as these."""
 
@@ -70,6 +72,9 @@ class MethodConfig:
     augment_tails: bool
     """Whether every demo start's chain goes on through the later waypoints (released: a later waypoint is stored once
     per earlier start) or each distinct transition is stored once (`augment.AugmentConfig.tails`)."""
+    demo_shift: float
+    """Largest translation per axis of an augmented demo chain's scene and labels (`augment.AugmentConfig.shift`; PerAct
+    and RVT +-0.125) [m] (released 0: the recorded scenes only)."""
     roi_jitter: float
     """ROI label jitter as a fraction of the 0.15 m crop half extent [-] (released 0.65; C2FARM 0.75)."""
     roi_label_jitter: bool
@@ -182,6 +187,8 @@ class MethodConfig:
             raise ValueError(f"{self.name}: n_step must be >= 1, got {self.n_step}")
         if self.demo_keyframes < 0 or (self.demo_keyframes and not self.demos):
             raise ValueError(f"{self.name}: demo_keyframes must be >= 0, and needs demos")
+        if not 0.0 <= self.demo_shift <= MAX_DEMO_SHIFT:
+            raise ValueError(f"{self.name}: demo_shift must lie in [0, {MAX_DEMO_SHIFT}] m, got {self.demo_shift}")
         if self.demos < 0 or self.updates < 0 or self.batch_size < 1 or self.replay_capacity < 1:
             raise ValueError(f"{self.name}: demos/updates must be >= 0, batch_size/replay_capacity >= 1")
         if not self.online and self.demos == 0:

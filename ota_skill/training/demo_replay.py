@@ -20,7 +20,7 @@ from ota_skill.versions import task_version
 def augment_config(cfg: MethodConfig) -> augment.AugmentConfig:
     """The demo sampling of a method."""
     return augment.AugmentConfig(enabled=cfg.augmentation, every_n=cfg.augment_every_n, roi_jitter=cfg.roi_jitter,
-                                 sweeps=cfg.active, tails=cfg.augment_tails)
+                                 sweeps=cfg.active, tails=cfg.augment_tails, shift=cfg.demo_shift)
 
 
 def demo_store(task: str, root=DEFAULT_ROOT) -> DemoStore:
