@@ -45,6 +45,7 @@ def test_smoke_bench_writes_rows_and_tables(smoke_bench):
         assert context["method"] == row.method and len(records) == 1 and records[0].env_seed == 10_000
         assert (len(records[0].viewpoints) > 0) == (row.method != "c2f_front")
     assert "### What looking costs" in md and "No row of this profile" not in md
+    assert rows.train_scenes_sr.isna().all()  # smoke runs no episodes on the training scenes
 
 
 def test_rerun_reuses_finished_runs(smoke_bench, capsys):
@@ -180,7 +181,8 @@ def test_a_profile_with_eval_at_keeps_those_checkpoints_and_writes_a_row_at_each
     from ota_skill.training import profiles
 
     run, run_dir, args = c2f_copy
-    monkeypatch.setitem(profiles.PROFILES, "smoke", replace(profiles.PROFILES["smoke"], eval_at=(3,), fit_heldout=1))
+    monkeypatch.setitem(profiles.PROFILES, "smoke", replace(profiles.PROFILES["smoke"], eval_at=(3,), fit_heldout=1,
+                                                            train_scenes=1))
     assert bench_main(args) == 0  # the copied run kept no checkpoint at 3 updates: set aside and retrained
     assert "no checkpoint kept at [3]" in capsys.readouterr().out
     assert read_checkpoint(run_dir, kept_checkpoint(3))[1]["updates"] == 3
@@ -188,8 +190,28 @@ def test_a_profile_with_eval_at_keeps_those_checkpoints_and_writes_a_row_at_each
     mine = rows[rows.method == "c2f_front"].sort_values("updates")
     assert mine.updates.tolist() == [3, 6] and mine.run_id.nunique() == 2
     assert mine.run_id.iloc[-1] == run.run_id() and mine.run_id.iloc[0] == run.run_id(3)
-    for run_id in mine.run_id:
-        assert episodes.records_path(Path(args[args.index("--results") + 1]), "smoke", run_id).exists()
+    for run_id in mine.run_id:  # the evaluation's episodes only: not those on the training scenes
+        _, records = episodes.read_records(episodes.records_path(Path(args[args.index("--results") + 1]), "smoke",
+                                                                 run_id))
+        assert [r.env_seed for r in records] == [10_000]
     from ota_skill.training.fit import logged_fit  # each row carries the fit its run scored at its updates
     assert [logged_fit(run_dir, u)["fit_train"] for u in (3, 6)] == pytest.approx(mine.fit_train.tolist())
-    assert mine.fit_heldout.between(0, 1).all()
+    assert [logged_fit(run_dir, u)["fit_rotation_deg"] for u in (3, 6)] == pytest.approx(mine.fit_rotation_deg.tolist())
+    assert mine.fit_heldout.between(0, 1).all() and mine.fit_gripper.between(0, 1).all()
+    assert mine.fit_rotation_deg.between(0, 180).all()
+    assert mine.train_scenes_sr.isin([0.0, 1.0]).all()  # one episode on training scene 0 at each checkpoint
+    assert rows[rows.method != "c2f_front"].train_scenes_sr.isna().all()  # the smoke bench's rows, without them
+
+
+def test_a_profile_asking_for_more_training_scenes_than_demos_is_refused_at_the_plan(tmp_path, monkeypatch, capsys):
+    from dataclasses import replace
+
+    from ota_skill.training import profiles
+    monkeypatch.setitem(profiles.PROFILES, "smoke", replace(profiles.PROFILES["smoke"], train_scenes=3))
+    with pytest.raises(SystemExit):
+        bench_main(["--tasks", "press_switch", "--methods", "c2f_front", "--profile", "smoke", "--seeds", "1",
+                    "--episodes", "1", "--results", str(tmp_path / "results.csv"), "--runs", str(tmp_path / "runs")])
+    assert "train_scenes 3 exceeds the 2 demos c2f_front trains on" in capsys.readouterr().err
+    assert not (tmp_path / "runs").exists()
+    monkeypatch.setitem(profiles.PROFILES, "smoke", replace(profiles.PROFILES["smoke"], train_scenes=2))
+    assert grid.train_scenes(Run("c2f_front", "press_switch", 0, "smoke", 1)) == 2  # as many as its demos

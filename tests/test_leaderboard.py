@@ -12,7 +12,7 @@ import pytest
 from ota_skill import leaderboard as lb
 from ota_skill.evaluation import episodes
 from ota_skill.evaluation.metrics import LOOKING, METRICS, EpisodeRecord, summarise
-from ota_skill.leaderboard.schema import FIT
+from ota_skill.leaderboard.schema import FIT, ON_TRAINING
 from ota_skill.names import KNOWN_METHODS, TASKS
 
 CODE_VERSION = "0123456789ab.ba9876543210"
@@ -161,7 +161,7 @@ def test_a_schema_1_file_is_read_and_its_rows_kept_verbatim_when_upgraded(tmp_pa
 def test_a_schema_2_file_is_read_with_the_looking_columns_empty_and_upgraded(tmp_path):
     path = tmp_path / "results.csv"
     lb.upsert_rows(path, [row(), row(seed=1)])
-    old = pd.read_csv(path, dtype=str, keep_default_na=False).drop(columns=list(LOOKING + FIT))
+    old = pd.read_csv(path, dtype=str, keep_default_na=False).drop(columns=list(LOOKING + FIT + ON_TRAINING))
     assert tuple(old.columns) == lb.RESULTS_LAYOUTS[2]
     old.to_csv(path, index=False)
     kept = [ln for ln in lines(path)[1:] if "__1," in ln]
@@ -176,16 +176,50 @@ def test_a_schema_2_file_is_read_with_the_looking_columns_empty_and_upgraded(tmp
 def test_a_schema_3_file_is_read_with_the_fit_columns_empty_and_upgraded(tmp_path):
     path = tmp_path / "results.csv"
     lb.upsert_rows(path, [row(), row(seed=1)])
-    old = pd.read_csv(path, dtype=str, keep_default_na=False).drop(columns=list(FIT))
+    old = pd.read_csv(path, dtype=str, keep_default_na=False).drop(columns=list(FIT + ON_TRAINING))
     assert tuple(old.columns) == lb.RESULTS_LAYOUTS[3]
     old.to_csv(path, index=False)
     assert lb.read_results(path).fit_train.isna().all()
     lb.upsert_rows(path, [row(seed=0, fit_train=0.9, fit_heldout=0.8)])
-    assert lines(path)[0].split(",") == list(lb.RESULTS_LAYOUTS[4])
+    assert lines(path)[0].split(",") == list(lb.RESULTS_LAYOUTS[lb.RESULTS_SCHEMA_VERSION])
     new = lb.read_results(path)
     assert new.fit_train.tolist()[0] == 0.9 and math.isnan(new.fit_heldout.tolist()[1])
     with pytest.raises(lb.LeaderboardError):
         lb.upsert_rows(path, [row(seed=2, fit_train=1.5)])
+
+
+def test_a_schema_4_file_is_read_with_the_on_training_columns_empty_and_upgraded(tmp_path):
+    path = tmp_path / "results.csv"
+    lb.upsert_rows(path, [row(fit_train=0.9, fit_heldout=0.8), row(seed=1)])
+    old = pd.read_csv(path, dtype=str, keep_default_na=False).drop(columns=list(ON_TRAINING))
+    assert tuple(old.columns) == lb.RESULTS_LAYOUTS[4] and lb.RESULTS_SCHEMA_VERSION == 5
+    assert lb.RESULTS_LAYOUTS[5] == tuple(c.name for c in lb.RESULTS_SCHEMA)
+    old.to_csv(path, index=False)
+    read = lb.read_results(path)
+    assert read[list(ON_TRAINING)].isna().all().all() and read.fit_train.tolist()[0] == 0.9
+    lb.upsert_rows(path, [row(seed=2, fit_rotation_deg=3.1, fit_gripper=0.99, train_scenes_sr=0.85)])
+    assert lines(path)[0].split(",") == list(lb.RESULTS_LAYOUTS[5])
+    new = lb.read_results(path).set_index("seed")
+    assert new.loc[2, list(ON_TRAINING)].tolist() == [3.1, 0.99, 0.85]
+    assert new.loc[[0, 1], list(ON_TRAINING)].isna().all().all() and new.loc[0, "fit_heldout"] == 0.8
+    before = path.read_bytes()
+    for bad in (dict(fit_rotation_deg=-1.0), dict(fit_rotation_deg=181.0), dict(fit_gripper=1.5),
+                dict(train_scenes_sr=-0.1), dict(train_scenes_sr=2.0)):
+        with pytest.raises(lb.LeaderboardError, match=next(iter(bad))):
+            lb.upsert_rows(path, [row(seed=3, **bad)])
+    assert path.read_bytes() == before
+
+
+def test_result_row_takes_the_logged_fit_and_the_training_scenes_sr():
+    summary = {**dict.fromkeys(METRICS, 0.1), **dict.fromkeys(LOOKING, math.nan)}
+    args = dict(method="ours", task="press_switch", seed=0, profile="quick", episodes=1, updates=0, demos=0,
+                device="cpu", run_id="x", code_version=CODE_VERSION)
+    r = lb.result_row(summary, **args, fit={"fit_train": 0.9, "fit_rotation_deg": 4.0, "fit_gripper": 0.5},
+                      train_scenes_sr=0.25)
+    assert (r["fit_train"], r["fit_rotation_deg"], r["fit_gripper"], r["train_scenes_sr"]) == (0.9, 4.0, 0.5, 0.25)
+    assert math.isnan(r["fit_heldout"])
+    bare = lb.result_row(summary, **args)
+    assert all(math.isnan(bare[c]) for c in FIT + ON_TRAINING)
 
 
 def test_result_row_needs_every_metric():
@@ -232,7 +266,8 @@ def test_truncated_row_is_reported(tmp_path):
     lb.upsert_rows(path, [row(), row(seed=1)])
     text = path.read_text()
     path.write_text(text[: text.rindex(",ours__")])  # the last row loses its trailing fields
-    with pytest.raises(lb.LeaderboardError, match="row 2 has 28 fields, the header 31"):
+    n = len(lb.RESULTS_SCHEMA)  # run_id, code_version and notes lost
+    with pytest.raises(lb.LeaderboardError, match=f"row 2 has {n - 3} fields, the header {n}"):
         lb.read_results(path)
 
 

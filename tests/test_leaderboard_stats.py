@@ -168,7 +168,7 @@ def test_rows_of_one_run_at_several_update_counts_coexist_and_make_the_compute_t
     assert "3200 updates · 30 demos" in section(md, "Table I")  # the tables show the end of training
     data = pd.read_csv(results.parent / "figures" / "compute.csv")
     assert list(data.columns) == ["method", "profile", "updates", "source", "tasks", "seeds", "sr", "low", "high",
-                                  "fit_train", "fit_heldout"]
+                                  "fit_train", "fit_heldout", "fit_rotation_deg", "fit_gripper", "train_scenes_sr"]
     assert (results.parent / "figures" / "compute.png").exists()
     assert "fit " not in compute  # no row scored its fit
     fits = (("open_drawer", 0.9, 0.7), ("press_switch", 1.0, 0.8))
@@ -177,7 +177,23 @@ def test_rows_of_one_run_at_several_update_counts_coexist_and_make_the_compute_t
     compute = lb.render(results, results.parent).read_text().split("## How each method grows with compute", 1)[1]
     ours = next(r for r in compute.splitlines() if r.startswith("| Ours (active) | `quick`"))
     assert ours.split(" | ")[4].endswith("(2×1); fit 0.95/0.75") and "; fit" not in ours.split(" | ")[2]
-    assert "`fit a/b`" in compute
+    assert "`fit a/b`" in compute and "deg" not in compute and "training scenes" not in compute
+    more = (("open_drawer", 2.0, 1.0, 0.7), ("press_switch", 4.2, 0.9, 1.0))  # the fit's rotation and gripper, SR
+    lb.upsert_rows(results, [row(method="ours", task=t, sr=0.5, updates=3200, run_id=f"fit{t[:3]}", fit_train=ft,
+                                 fit_heldout=fh, fit_rotation_deg=deg, fit_gripper=grip, train_scenes_sr=scenes)
+                             for (t, ft, fh), (_, deg, grip, scenes) in zip(fits, more, strict=True)])
+    lb.upsert_rows(results, [row(method="c2f_front", task="press_switch", updates=800, run_id="c2fscenes",
+                                 train_scenes_sr=0.25)])  # training scenes without fit scores
+    compute = lb.render(results, results.parent).read_text().split("## How each method grows with compute", 1)[1]
+    ours = next(r for r in compute.splitlines() if r.startswith("| Ours (active) | `quick`"))
+    assert ours.split(" | ")[4].endswith("(2×1); fit 0.95/0.75, 3.1 deg, gripper 0.95; training scenes 0.85")
+    assert "deg" not in ours.split(" | ")[2] and "training scenes" not in ours.split(" | ")[3]
+    c2f = next(r for r in compute.splitlines() if r.startswith("| C2F (front) | `quick`"))
+    assert c2f.split(" | ")[3].endswith("(2×1); training scenes 0.25") and "fit" not in c2f  # the row that has it
+    assert "`deg` and `gripper`" in compute and "`training scenes`" in compute
+    data = pd.read_csv(results.parent / "figures" / "compute.csv").set_index(["method", "updates"])
+    assert data.loc[("ours", 3200), ["fit_rotation_deg", "fit_gripper", "train_scenes_sr"]].tolist() == \
+        pytest.approx([3.1, 0.95, 0.85])
 
 
 def test_the_docs_standard_compute_table_is_the_compute_section_at_standard(tmp_path):

@@ -221,10 +221,34 @@ def test_fit_rows_at_the_eval_counts_leave_the_training_as_it_was(ours_run, tmp_
     assert all("fit/heldout/nbp/would_execute" in r for r in scored)
     from ota_skill.training.fit import logged_fit  # what a results row's fit columns read
     assert logged_fit(run, 2) == {"fit_train": scored[0]["fit/train/nbp/voxel_within_1"],
-                                  "fit_heldout": scored[0]["fit/heldout/nbp/voxel_within_1"]}
+                                  "fit_heldout": scored[0]["fit/heldout/nbp/voxel_within_1"],
+                                  "fit_rotation_deg": scored[0]["fit/train/nbp/rotation_error_deg"],
+                                  "fit_gripper": scored[0]["fit/train/nbp/gripper"]}
+    assert 0.0 <= logged_fit(run, 2)["fit_rotation_deg"] <= 180.0 and 0.0 <= logged_fit(run, 2)["fit_gripper"] <= 1.0
     assert logged_fit(run, 3) == {} and logged_fit(ours_run, 2) == {}
     (with_fit, _), (without, _) = read_checkpoint(run), read_checkpoint(ours_run)
     assert with_fit.keys() == without.keys() and all(torch.equal(with_fit[k], without[k]) for k in without)
+
+
+def test_logged_fit_reads_the_fit_row_at_its_updates_and_leaves_out_what_it_lacks(tmp_path):
+    from ota_skill.leaderboard.schema import LOGGED_FIT
+    from ota_skill.training.fit import LOGGED, logged_fit
+    assert tuple(LOGGED) == LOGGED_FIT  # every column the results row takes from the fit row, in its order
+    rows = [{"update": 4, "train/loss": 1.0},
+            {"update": 4, "fit/train/nbp/voxel_within_1": 0.5, "fit/train/nbp/rotation_error_deg": 7.5,
+             "fit/train/nbp/gripper": 0.75, "fit/heldout/nbp/voxel_within_1": 0.25},
+            {"update": 8, "fit/train/nbp/voxel_within_1": 0.9}]  # a fit row of an older trainer: voxels only
+    (tmp_path / "metrics.jsonl").write_text("".join(json.dumps(r) + "\n" for r in rows))
+    assert logged_fit(tmp_path, 4) == {"fit_train": 0.5, "fit_heldout": 0.25, "fit_rotation_deg": 7.5,
+                                       "fit_gripper": 0.75}
+    assert logged_fit(tmp_path, 8) == {"fit_train": 0.9}
+    assert logged_fit(tmp_path, 6) == {} and logged_fit(tmp_path / "none", 4) == {}
+
+
+def test_a_profile_refuses_negative_training_scenes():
+    assert replace(PROFILES["smoke"], train_scenes=2).train_scenes == 2
+    with pytest.raises(ValueError, match="train_scenes must be >= 0"):
+        replace(PROFILES["smoke"], train_scenes=-1)
 
 
 def test_the_cosine_schedule_sets_each_update_s_learning_rate(tmp_path):

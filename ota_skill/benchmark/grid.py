@@ -20,6 +20,7 @@ from __future__ import annotations
 import functools
 import hashlib
 import json
+import math
 import shutil
 from dataclasses import dataclass
 from pathlib import Path
@@ -32,7 +33,7 @@ from ota_skill.agents.stack import load_policy
 from ota_skill.demos.collection import collect
 from ota_skill.demos.storage import DEFAULT_ROOT
 from ota_skill.evaluation import episodes
-from ota_skill.evaluation.evaluator import evaluate
+from ota_skill.evaluation.evaluator import evaluate, run_episodes
 from ota_skill.evaluation.metrics import EpisodeRecord, summarise
 from ota_skill.names import KNOWN_METHODS, METHODS, TASKS
 from ota_skill.names import run_dir as run_directory
@@ -140,8 +141,10 @@ def differences(saved: dict, current: dict) -> str:
 def execute(run: Run, runs_root: str, use_wandb: bool = False,
             video: bool = False) -> tuple[list[dict], list[dict], Recorded]:
     """Train (or resume / reuse) and evaluate one run, also at its profile's `eval_at` checkpoints (one results row
-    and one set of records each, the end of training last); returns its results and viewpoint rows (of the end of
+    and one set of records each, the end of training last; with the profile's `train_scenes`, each row also
+    carries the SR on the training scenes, `train_scenes_sr`); returns its results and viewpoint rows (of the end of
     training) and its records."""
+    scenes = train_scenes(run)
     run_dir = run.run_dir(Path(runs_root))
     set_aside_if_stale(run, run_dir)
     if not is_finished(run_dir):
@@ -154,18 +157,48 @@ def execute(run: Run, runs_root: str, use_wandb: bool = False,
         if video and updates is None:
             from ota_skill.evaluation.videos import video_dir
             videos = video_dir(runs_root, run.profile, run.task, run.method, run.seed)
-        records = evaluate(policy, run.task, run.seed, run.episodes, video_dir=videos,
-                           num_envs=get_profile(run.profile).num_envs)
+        num_envs = get_profile(run.profile).num_envs
+        records = evaluate(policy, run.task, run.seed, run.episodes, video_dir=videos, num_envs=num_envs)
         rows.append(leaderboard.result_row(summarise(records), episodes=run.episodes, updates=policy.meta["updates"],
                                            demos=resolve(run.method, run.profile).demos, device=device_name(),
                                            run_id=run.run_id(updates), code_version=run.code_version(),
-                                           fit=logged_fit(run_dir, policy.meta["updates"]), **key))
+                                           fit=logged_fit(run_dir, policy.meta["updates"]),
+                                           train_scenes_sr=train_scenes_sr(policy, run.task, scenes, num_envs),
+                                           **key))
         recorded.append((records, policy.camera_set))
     return rows, leaderboard.viewpoint_rows(records, **key), recorded
 
 
+def train_scenes(run: Run) -> int:
+    """The training scenes a run is also evaluated on at each of its rows (`Profile.train_scenes`); a `ValueError`
+    where the profile asks for more than the demos the method trains on (a scene without a demo is no training
+    scene)."""
+    n, demos = get_profile(run.profile).train_scenes, resolve(run.method, run.profile).demos
+    if n > demos:
+        raise ValueError(f"profile {run.profile}: train_scenes {n} exceeds the {demos} demos {run.method} trains on; "
+                         f"set train_scenes <= {demos}")
+    return n
+
+
+def train_scenes_sr(policy, task: str, scenes: int, num_envs: int = 1) -> float:
+    """SR of closed-loop episodes on env seeds 0 .. scenes - 1, the scenes of the first `scenes` training demos (demo
+    seed s is env seed s), on an env of its own built as `evaluator.evaluate` builds it; NaN without scenes. Their
+    records are kept nowhere: these are not the protocol's evaluation seeds."""
+    if scenes < 1:
+        return math.nan
+    backend = {} if torch.cuda.is_available() else {"render_backend": "cpu"}  # as `evaluator.evaluate` builds it
+    if num_envs > 1:
+        backend["sim_backend"] = "physx_cuda"
+    env = tasks.make(task, camera_set=policy.camera_set, num_envs=num_envs, **backend)
+    try:
+        return summarise(run_episodes(env, policy, list(range(scenes))))["sr"]
+    finally:
+        env.close()
+
+
 def plan(args) -> list[Run]:
-    """The runs the arguments ask for, in grid order."""
+    """The runs the arguments ask for, in grid order (a `ValueError` for an unknown method or task, or a profile
+    asking for more training scenes than a method's demos, `train_scenes`)."""
     methods = list(METHODS) if args.all or not args.methods else args.methods.split(",")
     task_names = list(TASKS) if args.all or not args.tasks else args.tasks.split(",")
     bad_m = [m for m in methods if m not in KNOWN_METHODS]
@@ -173,8 +206,10 @@ def plan(args) -> list[Run]:
         raise ValueError(f"unknown method(s) {bad_m}: use {', '.join(KNOWN_METHODS)}")
     for t in task_names:
         tasks.env_id(t)
-    return [Run(m, t, s, args.profile, args.episodes) for m in methods for t in task_names
-            for s in range(args.seeds)]
+    runs = [Run(m, t, s, args.profile, args.episodes) for m in methods for t in task_names for s in range(args.seeds)]
+    for run in runs:
+        train_scenes(run)
+    return runs
 
 
 DEMO_SECONDS = 5.0
@@ -217,7 +252,8 @@ def estimate_seconds(todo: list[Run], runs_root: Path, workers: int, missing: di
     """Wall seconds the plan should take on `workers` cores: each run at its profile's measured `seconds_per_run`
     (a run resumed from a checkpoint for the share of its updates still to do), plus `DEMO_SECONDS` per demo
     seed to record first (a missing seed is counted as every seed of its task: the cache is per seed, the cost
-    per task is what matters here)."""
+    per task is what matters here). `seconds_per_run` was measured without training-scene episodes
+    (`Profile.train_scenes`), which are not counted either."""
     runs = sum(get_profile(r.profile).seconds_per_run * (1 - resumed_share(r, runs_root)) for r in todo)
     return (runs + DEMO_SECONDS * sum(missing.values())) / max(workers, 1)
 

@@ -19,8 +19,9 @@ writes over a file it cannot read. Writers take an advisory lock next to the fil
 finishing in parallel processes do not lose each other's rows.
 
 `results.csv` is at schema `RESULTS_SCHEMA_VERSION` (2: `code_version` added; 3: the `metrics.LOOKING`
-columns; 4: the `schema.FIT` columns). A file in an older layout (`RESULTS_LAYOUTS`) is read as the current one,
-its missing columns empty, and the next upsert rewrites it in the current layout; its rows keep their run ids.
+columns; 4: the `schema.FIT` columns; 5: the `schema.ON_TRAINING` columns: the fit's rotation and gripper, the SR
+on the training scenes). A file in an older layout (`RESULTS_LAYOUTS`) is read as the current one, its missing
+columns empty, and the next upsert rewrites it in the current layout; its rows keep their run ids.
 
 Modules, by concern (this package re-exports their public names):
 - `schema`: `Column`, `RESULTS_SCHEMA`, `VIEWPOINTS_SCHEMA`, keys and layouts, `LeaderboardError`.

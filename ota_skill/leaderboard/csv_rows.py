@@ -8,7 +8,7 @@ from pathlib import Path
 
 from ota_skill import __version__
 from ota_skill.evaluation.metrics import LOOKING, METRICS, EpisodeRecord
-from ota_skill.leaderboard.schema import FIT, LeaderboardError
+from ota_skill.leaderboard.schema import LOGGED_FIT, LeaderboardError
 
 PACKAGE_DIR = Path(__file__).resolve().parents[1]
 """The `ota_skill` folder: in a checkout, the repository root is its parent."""
@@ -44,16 +44,17 @@ def git_commit(package_dir: Path) -> str:
 
 def result_row(summary: dict[str, float], *, method: str, task: str, seed: int, profile: str, episodes: int,
                updates: int, demos: int, device: str, run_id: str, code_version: str, submission: bool = False,
-               fit: dict[str, float] | None = None, notes: str = "") -> dict:
+               fit: dict[str, float] | None = None, train_scenes_sr: float = math.nan, notes: str = "") -> dict:
     """A `results.csv` row from one seed's `metrics.summarise`, stamped with versions, commit and date; `fit`, the
-    `FIT` columns where the run scored them (`training.fit.logged_fit`)."""
+    `LOGGED_FIT` columns where the run scored them (`training.fit.logged_fit`); `train_scenes_sr`, the SR on the
+    training scenes where the run measured it (`benchmark.grid.train_scenes_sr`)."""
     if missing := [m for m in METRICS + LOOKING if m not in summary]:
         raise LeaderboardError(f"result_row: the summary lacks {missing}; pass metrics.summarise(records)")
     return {"method": method, "task": task, "seed": seed, "profile": profile, "submission": submission,
             "episodes": episodes, **{m: summary[m] for m in METRICS + LOOKING},
-            **{c: (fit or {}).get(c, math.nan) for c in FIT}, "updates": updates, "demos": demos,
-            "device": device, "package_version": __version__, "git_commit": _git_commit(),
-            "date": datetime.datetime.now(datetime.UTC).isoformat(timespec="seconds"),
+            **{c: (fit or {}).get(c, math.nan) for c in LOGGED_FIT}, "train_scenes_sr": train_scenes_sr,
+            "updates": updates, "demos": demos, "device": device, "package_version": __version__,
+            "git_commit": _git_commit(), "date": datetime.datetime.now(datetime.UTC).isoformat(timespec="seconds"),
             "run_id": run_id, "code_version": code_version, "notes": notes}
 
 

@@ -94,6 +94,12 @@ def _looking_columns() -> tuple[Column, ...]:
 
 FIT: tuple[str, ...] = ("fit_train", "fit_heldout")
 """The fit columns (schema 4): how the NBP layer fits the run's training demos and held-out demos."""
+ON_TRAINING: tuple[str, ...] = ("fit_rotation_deg", "fit_gripper", "train_scenes_sr")
+"""The columns of schema 5, how the run does on what it trained on: the NBP layer's rotation and gripper on its
+training demos, and the closed-loop SR on their scenes."""
+LOGGED_FIT: tuple[str, ...] = FIT + ("fit_rotation_deg", "fit_gripper")
+"""The columns read from a run's fit metrics row (`training.fit.logged_fit`)."""
+_FIT_RULE = "of a profile without fit scores (`Profile.fit_heldout` 0) and of a submission"
 
 
 def _fit_columns() -> tuple[Column, ...]:
@@ -102,9 +108,26 @@ def _fit_columns() -> tuple[Column, ...]:
     part = {"fit_train": "its own training demos", "fit_heldout": "held-out demos (the seeds after the training ones)"}
     return tuple(Column(name, "float", f"share of the NBP layer's greedy keyframe targets within one voxel of the "
                         f"demo's on {text}, at this row's updates (`training.fit.fit_scores`)", low=0, high=1,
-                        nullable=True, rule="empty in rows of schemas 1-3, of a profile without fit scores "
-                                            "(`Profile.fit_heldout` 0) and of a submission")
+                        nullable=True, rule=f"empty in rows of schemas 1-3, {_FIT_RULE}")
                  for name, text in part.items())
+
+
+def _on_training_columns() -> tuple[Column, ...]:
+    """The `ON_TRAINING` columns: empty in rows of schemas 1-4 and where the run measured none."""
+    return (
+        Column("fit_rotation_deg", "float", "mean angle (deg) between the NBP layer's greedy rotation and the demo "
+               "keyframe's on the run's own training demos, at this row's updates (`training.fit.fit_scores`: "
+               "`fit/train/nbp/rotation_error_deg`)", low=0, high=180, nullable=True,
+               rule=f"empty in rows of schemas 1-4, {_FIT_RULE}"),
+        Column("fit_gripper", "float", "share of the run's training keyframes whose gripper bin the NBP layer gets "
+               "right, at this row's updates (`training.fit.fit_scores`: `fit/train/nbp/gripper`)", low=0, high=1,
+               nullable=True, rule=f"empty in rows of schemas 1-4, {_FIT_RULE}"),
+        Column("train_scenes_sr", "float", "success rate of closed-loop episodes on the scenes of the run's first "
+               "`Profile.train_scenes` training demos (env seeds 0 .. N-1, not the protocol's evaluation seeds), at "
+               "this row's updates (`benchmark.grid.train_scenes_sr`)", low=0, high=1, nullable=True,
+               rule="empty in rows of schemas 1-4, of a profile without them (`Profile.train_scenes` 0) and of a "
+                    "submission"),
+    )
 
 
 _KEY_COLUMNS = (
@@ -121,6 +144,7 @@ RESULTS_SCHEMA: tuple[Column, ...] = _KEY_COLUMNS + (
     *_metric_columns(),
     *_looking_columns(),
     *_fit_columns(),
+    *_on_training_columns(),
     Column("updates", "int", "training updates (gradient steps) of the weights evaluated; part of the key, so a run's "
                              "checkpoints have rows of their own (0: a submission, whose training is not recorded)",
            low=0),
@@ -139,13 +163,16 @@ RESULTS_SCHEMA: tuple[Column, ...] = _KEY_COLUMNS + (
 )
 """Columns of `results.csv`, in file order."""
 
-RESULTS_SCHEMA_VERSION = 4
-"""Layout of `results.csv`: 1 = before `code_version`, 2 = before the `metrics.LOOKING` columns, 3 = now."""
+RESULTS_SCHEMA_VERSION = 5
+"""Layout of `results.csv`: 1 = before `code_version`, 2 = before the `metrics.LOOKING` columns, 3 = before the
+`FIT` columns, 4 = before the `ON_TRAINING` columns, 5 = now."""
 
 RESULTS_LAYOUTS: dict[int, tuple[str, ...]] = {
-    1: tuple(c.name for c in RESULTS_SCHEMA if c.name != "code_version" and c.name not in LOOKING + FIT),
-    2: tuple(c.name for c in RESULTS_SCHEMA if c.name not in LOOKING + FIT),
-    3: tuple(c.name for c in RESULTS_SCHEMA if c.name not in FIT),
+    1: tuple(c.name for c in RESULTS_SCHEMA
+             if c.name != "code_version" and c.name not in LOOKING + FIT + ON_TRAINING),
+    2: tuple(c.name for c in RESULTS_SCHEMA if c.name not in LOOKING + FIT + ON_TRAINING),
+    3: tuple(c.name for c in RESULTS_SCHEMA if c.name not in FIT + ON_TRAINING),
+    4: tuple(c.name for c in RESULTS_SCHEMA if c.name not in ON_TRAINING),
     RESULTS_SCHEMA_VERSION: tuple(c.name for c in RESULTS_SCHEMA),
 }
 """Header of each `results.csv` schema version that is still read."""

@@ -55,16 +55,21 @@ def fit_scores(policy: TrainedPolicy, task: str, demos: int, root=DEFAULT_ROOT, 
     return out
 
 
+LOGGED = {"fit_train": "fit/train/nbp/voxel_within_1", "fit_heldout": "fit/heldout/nbp/voxel_within_1",
+          "fit_rotation_deg": "fit/train/nbp/rotation_error_deg", "fit_gripper": "fit/train/nbp/gripper"}
+"""Results column (`leaderboard.schema.LOGGED_FIT`) -> the ``fit/...`` metrics key it is read from."""
+
+
 def logged_fit(run_dir: str | Path, updates: int) -> dict[str, float]:
-    """The results row's fit columns (`leaderboard.schema.FIT`) from a run's ``fit/...`` metrics row at `updates`:
-    NBP within one voxel on the training and the held-out demos (empty: the run scored none there)."""
+    """The results row's fit columns (`LOGGED`) from a run's ``fit/...`` metrics row at `updates`: NBP within one
+    voxel on the training and the held-out demos, its rotation error (deg) and gripper on the training demos (empty:
+    the run scored none there; a key the row lacks is left out)."""
     path = Path(run_dir) / "metrics.jsonl"
     rows = [json.loads(x) for x in path.read_text().splitlines() if x.strip()] if path.exists() else []
-    scored = [r for r in rows if r.get("update") == updates and "fit/train/nbp/voxel_within_1" in r]
+    scored = [r for r in rows if r.get("update") == updates and LOGGED["fit_train"] in r]
     if not scored:
         return {}
-    row = scored[-1]
-    return {"fit_train": row["fit/train/nbp/voxel_within_1"], "fit_heldout": row.get("fit/heldout/nbp/voxel_within_1")}
+    return {column: scored[-1][key] for column, key in LOGGED.items() if key in scored[-1]}
 
 
 def _turn(target: torch.Tensor, keyframe: torch.Tensor) -> float:

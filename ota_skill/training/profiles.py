@@ -47,6 +47,9 @@ class Profile:
     """Held-out demos (the seeds after the training demos') a run's fit is also scored on: at its `eval_at` counts
     and its last update it scores its training demos and these (`training.fit.fit_scores`), one ``fit/...``
     metrics row each (0: no fit scores)."""
+    train_scenes: int = 0
+    """Closed-loop episodes on the scenes of training demos 0 .. N-1 at each evaluated checkpoint of a benchmark run
+    (0: none)."""
     seconds_per_run: float = 6 * 3600
     """Wall time of one benchmark run on one worker (train + evaluate one task, method and seed; `bench`
     multiplies it by the runs it plans) (s): quick's the mean of its grid (192 runs, 365 min of sittings on 2 Ray
@@ -54,6 +57,10 @@ class Profile:
     grid's first sitting (14 runs in 107.4 min on 2 Ray workers, each at 95% of a core: Ours about 960 s, C2F (front)
     about 800; 15-65 s of setup, 730-790 s for the 1000 updates, the rest three evaluations); paper a guess of 6
     GPU-hours, never measured."""
+
+    def __post_init__(self):
+        if self.train_scenes < 0:
+            raise ValueError(f"train_scenes must be >= 0 (0: none), got {self.train_scenes}")
 
 
 QUICK = dict(width=16, latent=8, batch_size=8, updates=250, replay_capacity=4096, replay_ratio=80, warmup=16,
