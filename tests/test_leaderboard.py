@@ -661,7 +661,8 @@ def test_readme_tables_are_rebuilt_from_their_files_and_a_stale_cell_is_caught(t
     copy.write_text(text.replace(first, "|".join(cells), 1))
     assert readme.check_readme(copy, ROOT) == ["outcomes"]
     written = readme.write_readme(copy, ROOT)
-    assert written == ["outcomes", "standard_compute", "fit", "fit_weights", "levers", "scale", "phases", "updates",
+    assert written == ["outcomes", "standard_compute", "fit", "fit_weights", "waypoint_offset", "fit_recipe_seeds",
+                       "fit_recipe", "levers", "scale", "phases", "updates",
                        "seeds", "seed_grid", "measurements"]
     assert readme.check_readme(copy, ROOT) == [] and copy.read_text() == RESULTS_PAGE.read_text()
     copy.write_text("<!-- table: nope -->\n| a |\n<!-- end table -->\n")
@@ -767,3 +768,42 @@ def test_fit_table_gives_each_check_s_fit_and_sr_and_the_training_scenes_at_the_
     (tmp_path / "not_a_curve.curve.json").write_text("[]")
     with pytest.raises(ValueError, match="not a learning curve"):
         readme.fit_table(tmp_path)
+
+
+def test_fit_seeds_table_sums_each_variant_up_over_its_seeds(tmp_path):
+    import json
+
+    from ota_skill.leaderboard import readme
+
+    def check(updates, train, sr, rotation=4.0, scenes=None):
+        row = {"updates": updates, "fit/train/nbp/voxel_within_1": train, "fit/heldout/nbp/voxel_within_1": train - 0.1,
+               "fit/train/nbp/rotation_error_deg": rotation, "fit/train/nbp/gripper": 1.0, "eval/sr": sr}
+        return row if scenes is None else {**row, "train_scenes/sr": scenes}
+
+    for seed, curve in ((0, [check(250, 0.9, 0.2), check(500, 0.8, 0.5), check(1000, 1.0, 0.9, 2.0, 1.0)]),
+                        (1, [check(250, 0.7, 0.4), check(500, 0.9, 0.6), check(1000, 0.96, 0.7, 6.0, 0.8)])):
+        tag = f"-seed{seed}" if seed else ""
+        (tmp_path / f"press_switch__c2f_front__quick-1000-recipe{tag}.curve.json").write_text(json.dumps(curve))
+    (tmp_path / "press_switch__c2f_front__quick-1000-recipe-demo_shift0.05.curve.json").write_text(
+        json.dumps([check(250, 0.5, 0.1), check(1000, 0.99, 1.0, scenes=0.9)]))
+    table = readme.fit_seeds_table(tmp_path).splitlines()
+    assert table[0] == ("| task | method | variant | seeds | fit at 1000: train / held-out | rotation (deg) | gripper "
+                        "| largest fall | SR at 250 | SR at 1000 | SR on the training scenes |")
+    assert table[2] == ("| press_switch | C2F (front) | recipe | 0 1 | 0.98 (0.96) / 0.88 (0.86) | 4.0 (6.0) | "
+                        "1.00 (1.00) | 0.10 | 0.30 (0.2-0.4) | 0.80 (0.7-0.9) | 0.90 (0.8-1.0) |")
+    assert table[3].startswith("| press_switch | C2F (front) | recipe-demo_shift0.05 | 0 | 0.99 (0.99) / 0.89 (0.89)")
+    assert table[3].endswith("| 0.00 | 0.10 (0.1-0.1) | 1.00 (1.0-1.0) | 0.90 (0.9-0.9) |")
+
+
+def test_waypoint_offset_table_gives_the_median_and_the_share_far_off_per_start(tmp_path):
+    from ota_skill.leaderboard import readme
+
+    pd.DataFrame({"seed": [0, 0, 1, 1], "start": ["none", "-y", "none", "-y"], "target_cm": [0.7, 13.2, 0.9, 1.9],
+                  "roi_cm": [3.5, 16.0, 3.0, 4.0], "tool_off_cm": [0.0, 1.0, 0.0, 1.0]}).to_csv(
+        tmp_path / "open_drawer__c2f_front__quick-1000-recipe.csv", index=False)
+    table = readme.waypoint_offset_table(tmp_path).splitlines()
+    assert table[0] == "| task | method | variant | scenes | none | -y |"
+    assert table[2] == "| open_drawer | C2F (front) | recipe | 2 | 0.8 (0.0) | 7.6 (0.5) |"
+    (tmp_path / "notes.csv").write_text("a\n")
+    with pytest.raises(ValueError, match="not a run's name"):
+        readme.waypoint_offset_table(tmp_path)

@@ -230,6 +230,65 @@ def fit_table(folder: Path) -> str:
     return markdown_table(pd.DataFrame(rows).fillna(""))
 
 
+def fit_seeds_table(folder: Path) -> str:
+    """`fit_table`'s runs of `folder` summed up over their training seeds, per task, method and variant: at the last
+    check the mean NBP within one voxel on the training / held-out demos (the lowest seed's in brackets), the mean
+    rotation error (the highest), the gripper (the lowest); the largest fall of the training fit between two checks
+    of a run; SR on the evaluation seeds at the first and the last check and on the training scenes at the end (mean,
+    with the range over the seeds)."""
+    runs = []
+    for path in sorted(folder.glob("*.curve.json")):
+        if not (m := CURVE_NAME.match(path.name)):
+            raise ValueError(f"{path}: not a learning curve's name (<task>__<method>__quick-<updates>...)")
+        curve = json.loads(path.read_text())
+        train = [c["fit/train/nbp/voxel_within_1"] for c in curve]
+        last = curve[-1]
+        runs.append({"task": m["task"], "method": paper_name.get(m["method"], m["method"]),
+                     "variant": m["sets"].lstrip("-") or "standard's settings", "seed": int(m["seed"] or 0),
+                     "train": last["fit/train/nbp/voxel_within_1"], "heldout": last["fit/heldout/nbp/voxel_within_1"],
+                     "rotation": last["fit/train/nbp/rotation_error_deg"], "gripper": last["fit/train/nbp/gripper"],
+                     "fall": max([0.0, *(a - b for a, b in zip(train, train[1:]))]),
+                     "first": curve[0]["eval/sr"], "sr": last["eval/sr"],
+                     "scenes": last.get("train_scenes/sr", float("nan")), "updates": (curve[0]["updates"],
+                                                                                      last["updates"])})
+
+    def spread(x: pd.Series, digits: int = 1) -> str:
+        return "" if x.isna().all() else f"{_round(x.mean(), 2)} ({_round(x.min(), digits)}-{_round(x.max(), digits)})"
+
+    rows = []
+    for (task, method, variant), g in pd.DataFrame(runs).groupby(["task", "method", "variant"], sort=True):
+        first, last = g.updates.iloc[0]
+        fit = " / ".join(f"{_round(x.mean(), 2)} ({_round(x.min(), 2)})" for x in (g.train, g.heldout))
+        rows.append({"task": task, "method": method, "variant": variant,
+                     "seeds": " ".join(str(s) for s in sorted(g.seed)), f"fit at {last}: train / held-out": fit,
+                     "rotation (deg)": f"{_round(g.rotation.mean(), 1)} ({_round(g.rotation.max(), 1)})",
+                     "gripper": f"{_round(g.gripper.mean(), 2)} ({_round(g.gripper.min(), 2)})",
+                     "largest fall": _round(g.fall.max(), 2),
+                     f"SR at {first}": spread(g["first"]), f"SR at {last}": spread(g.sr),
+                     "SR on the training scenes": spread(g.scenes)})
+    return markdown_table(pd.DataFrame(rows))
+
+
+RUN_NAME = re.compile(r"^(?P<task>[a-z_]+)__(?P<method>[a-z_0-9]+)__quick-(?P<updates>\d+)-?(?P<sets>.*?)\.csv$")
+"""A per-run measurement's file name: the run directory's name (`benchmarks/learning_curve.py`) and ``.csv``."""
+
+
+def waypoint_offset_table(folder: Path) -> str:
+    """Per run of `folder` (`benchmarks/waypoint_offset.py`): where the policy sends the waypoint it decides after the
+    demo's previous waypoint moved by nothing or 1 cm along one axis, and after its own (median distance from the
+    demo's target over the scenes, cm, and in brackets the share of scenes more than 5 cm off)."""
+    rows = []
+    for path in sorted(folder.glob("*.csv")):
+        if not (m := RUN_NAME.match(path.name)):
+            raise ValueError(f"{path}: not a run's name (<task>__<method>__quick-<updates>...)")
+        df = pd.read_csv(path)
+        by = df.groupby("start", sort=False).target_cm
+        cells = {start: f"{_round(g.median(), 1)} ({_round((g > 5).mean(), 1)})" for start, g in by}
+        rows.append({"task": m["task"], "method": paper_name.get(m["method"], m["method"]),
+                     "variant": m["sets"] or "standard's settings", "scenes": df.seed.nunique(), **cells})
+    return markdown_table(pd.DataFrame(rows))
+
+
 def seed_grid_table(csv: Path) -> str:
     """Per method, SR per task as the mean over its training seeds with their range, then the mean over the
     tasks and the seeds' count; lowest mean first, as the outcomes table (`bench --seeds K --results <csv>`)."""
@@ -325,6 +384,9 @@ README_TABLES: dict[str, tuple[str, Callable[[Path], str]]] = {
     "seed_grid": ("benchmarks/results/four_seeds.csv", seed_grid_table),
     "fit": ("benchmarks/results/fit", fit_table),
     "fit_weights": ("benchmarks/results/fit_weights", fit_table),
+    "fit_recipe_seeds": ("benchmarks/results/fit_recipe", fit_seeds_table),
+    "fit_recipe": ("benchmarks/results/fit_recipe", fit_table),
+    "waypoint_offset": ("benchmarks/results/waypoint_offset", waypoint_offset_table),
     "standard_compute": ("leaderboard/results.csv", standard_compute_table),
     "snapshot": ("leaderboard/results.csv", snapshot_table),
     "profiles": ("ota_skill/training/profiles.py", profiles_table),
