@@ -71,12 +71,14 @@ the grid's budget (docs/results.md, "The quick scale"), for 250 updates: the tra
 the grid (8 methods x 8 tasks x 3 seeds) run in two sittings of 2.5 h on 2 cores."""
 
 CPU_RECIPE = dict(ce_lambda=10.0, roi_label_jitter=False, lr_schedule="cosine", lr_warmup=50,
-                  proprio_quaternion="largest", demo_keyframes=4)
+                  proprio_quaternion="largest", demo_keyframes=4, demo_shift=0.05)
 """The learning recipe measured at standard's settings (docs/results.md, "Fitting the demos"), one for every Q-attention
 method (BC keeps its loss): cross-entropy beside TD, the depth-0 label without the ROI jitter, warm-up and a cosine
-schedule, a quaternion sign steady for a tool pointing down, and four of the demonstrator's keyframe decisions beside
-every batch. Not in `quick` or `standard` until their grids run on it (their budget lines describe the committed
-rows); ``benchmarks/learning_curve.py --recipe`` trains with it."""
+schedule, a quaternion sign steady for a tool pointing down, four of the demonstrator's keyframe decisions beside
+every batch, and each augmented demo chain moved by up to 5 cm per axis (chosen on open_drawer and press_switch; its
+confirmation tasks, which no choice used, are meat_off_grill and basketball_in_hoop). Not in `quick` or `standard`
+until their grids run on it (their budget lines describe the committed rows); ``benchmarks/learning_curve.py
+--recipe`` trains with it."""
 
 PROFILES: dict[str, Profile] = {
     "smoke": Profile("smoke", dict(width=8, latent=4, dense_feats=32, batch_size=4, updates=6, replay_capacity=256,
