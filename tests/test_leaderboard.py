@@ -737,9 +737,9 @@ def test_seed_grid_table_averages_each_task_over_its_seeds_then_the_tasks(tmp_pa
 
 
 def test_rounding_is_half_up_from_the_decimal_form_and_the_worst_camera_rule():
-    from ota_skill.leaderboard import readme
+    from ota_skill.leaderboard import fit_tables, readme
     from ota_skill.leaderboard.paper import read_paper_results
-    assert [readme._round(x, 2) for x in (0.075, 0.0125, 0.625, 2.205)] == ["0.08", "0.01", "0.63", "2.21"]
+    assert [fit_tables.half_up(x, 2) for x in (0.075, 0.0125, 0.625, 2.205)] == ["0.08", "0.01", "0.63", "2.21"]
     worst = readme.worst_cameras(read_paper_results())
     assert worst["meat_off_grill"] == ("overhead", "wrist") and worst["press_switch"] == ()
     assert worst["unplug_charger"] == ("front",) and set(worst) == set(TASKS)
@@ -748,7 +748,7 @@ def test_rounding_is_half_up_from_the_decimal_form_and_the_worst_camera_rule():
 def test_fit_table_gives_each_check_s_fit_and_sr_and_the_training_scenes_at_the_end(tmp_path):
     import json
 
-    from ota_skill.leaderboard import readme
+    from ota_skill.leaderboard import fit_tables
 
     def check(updates, train, sr, end=False):
         row = {"updates": updates, "fit/train/nbp/voxel_within_1": train, "fit/heldout/nbp/voxel_within_1": 0.5,
@@ -759,7 +759,7 @@ def test_fit_table_gives_each_check_s_fit_and_sr_and_the_training_scenes_at_the_
         json.dumps([check(500, 0.875, 0.4), check(1000, 0.99, 0.7, end=True)]))
     (tmp_path / "open_drawer__ours__quick-1000-ce_lambda10.0-seed2.curve.json").write_text(
         json.dumps([{**check(1000, 1.0, 0.6, end=True), "fit/train/nbv/first/phi_within_1": 0.25}]))
-    table = readme.fit_table(tmp_path).splitlines()
+    table = fit_tables.fit_table(tmp_path).splitlines()
     assert table[0] == "| task | method | variant | seed | at 500 | at 1000 | SR on the training scenes |"
     assert table[2] == ("| open_drawer | C2F (front) | ce_lambda10.0-roi_label_jitterfalse | 0 | 0.88 / 0.50, "
                         "5 deg, ROI 1.00; SR 0.4 | 0.99 / 0.50, 5 deg, ROI 1.00; SR 0.7 | 0.7 |")
@@ -767,13 +767,13 @@ def test_fit_table_gives_each_check_s_fit_and_sr_and_the_training_scenes_at_the_
                         "view 1 0.25; SR 0.6 | 0.7 |")
     (tmp_path / "not_a_curve.curve.json").write_text("[]")
     with pytest.raises(ValueError, match="not a learning curve"):
-        readme.fit_table(tmp_path)
+        fit_tables.fit_table(tmp_path)
 
 
 def test_fit_seeds_table_sums_each_variant_up_over_its_seeds(tmp_path):
     import json
 
-    from ota_skill.leaderboard import readme
+    from ota_skill.leaderboard import fit_tables
 
     def check(updates, train, sr, rotation=4.0, scenes=None):
         row = {"updates": updates, "fit/train/nbp/voxel_within_1": train, "fit/heldout/nbp/voxel_within_1": train - 0.1,
@@ -786,7 +786,7 @@ def test_fit_seeds_table_sums_each_variant_up_over_its_seeds(tmp_path):
         (tmp_path / f"press_switch__c2f_front__quick-1000-recipe{tag}.curve.json").write_text(json.dumps(curve))
     (tmp_path / "press_switch__c2f_front__quick-1000-recipe-demo_shift0.05.curve.json").write_text(
         json.dumps([check(250, 0.5, 0.1), check(1000, 0.99, 1.0, scenes=0.9)]))
-    table = readme.fit_seeds_table(tmp_path).splitlines()
+    table = fit_tables.fit_seeds_table(tmp_path).splitlines()
     assert table[0] == ("| task | method | variant | seeds | fit at 1000: train / held-out | rotation (deg) | gripper "
                         "| largest fall | SR at 250 | SR at 1000 | SR on the training scenes |")
     assert table[2] == ("| press_switch | C2F (front) | recipe | 0 1 | 0.98 (0.96) / 0.88 (0.86) | 4.0 (6.0) | "
@@ -796,14 +796,14 @@ def test_fit_seeds_table_sums_each_variant_up_over_its_seeds(tmp_path):
 
 
 def test_waypoint_offset_table_gives_the_median_and_the_share_far_off_per_start(tmp_path):
-    from ota_skill.leaderboard import readme
+    from ota_skill.leaderboard import fit_tables
 
     pd.DataFrame({"seed": [0, 0, 1, 1], "start": ["none", "-y", "none", "-y"], "target_cm": [0.7, 13.2, 0.9, 1.9],
                   "roi_cm": [3.5, 16.0, 3.0, 4.0], "tool_off_cm": [0.0, 1.0, 0.0, 1.0]}).to_csv(
         tmp_path / "open_drawer__c2f_front__quick-1000-recipe.csv", index=False)
-    table = readme.waypoint_offset_table(tmp_path).splitlines()
+    table = fit_tables.waypoint_offset_table(tmp_path).splitlines()
     assert table[0] == "| task | method | variant | scenes | none | -y |"
     assert table[2] == "| open_drawer | C2F (front) | recipe | 2 | 0.8 (0.0) | 7.6 (0.5) |"
     (tmp_path / "notes.csv").write_text("a\n")
     with pytest.raises(ValueError, match="not a run's name"):
-        readme.waypoint_offset_table(tmp_path)
+        fit_tables.waypoint_offset_table(tmp_path)

@@ -11,13 +11,14 @@ snapshot prints its averages as LEADERBOARD.md does.
 import json
 import re
 from collections.abc import Callable
-from decimal import ROUND_HALF_UP, Decimal
 from pathlib import Path
 
 import pandas as pd
 
 from ota_skill.leaderboard.compute import compute_points, compute_table
 from ota_skill.leaderboard.display import markdown_table, method_label
+from ota_skill.leaderboard.fit_tables import CURVE_NAME, fit_seeds_table, fit_table, waypoint_offset_table
+from ota_skill.leaderboard.fit_tables import half_up as _round
 from ota_skill.leaderboard.paper import read_paper_results
 from ota_skill.leaderboard.store import read_records, read_results
 from ota_skill.names import METHODS, TASKS, paper_name
@@ -32,11 +33,6 @@ LOW_OCCLUSION_SR = 0.8
 """When even the worst camera's C2F SR reaches this, no camera is the worst (low occlusion)."""
 SNAPSHOT_ROWS = 5
 """Rows of the README's leaderboard snapshot."""
-
-
-def _round(x: float, digits: int) -> str:
-    """x rounded half up at `digits` decimals, from its shortest decimal form."""
-    return str(Decimal(repr(float(x))).quantize(Decimal(1).scaleb(-digits), rounding=ROUND_HALF_UP))
 
 
 def outcomes_table(csv: Path) -> str:
@@ -87,12 +83,6 @@ def vor_table(csv: Path) -> str:
         rows.append({"task": task, **{c: f"**{v}**" if c in worst[task] else v for c, v in cells.items()},
                      "paper's worst camera": " and ".join(worst[task]) or "none (low occlusion)"})
     return markdown_table(pd.DataFrame(rows))
-
-
-CURVE_NAME = re.compile(r"^(?P<task>[a-z_]+)__(?P<method>[a-z_0-9]+)__quick-(?P<updates>\d+)"
-                        r"(?P<sets>(-[a-z_]+[a-z0-9.]+)*?)(-seed(?P<seed>\d+))?\.curve\.json$")
-"""A learning curve's file name (`benchmarks/learning_curve.py`): quick's settings with the update count, the
-``--set`` changes (``-nbp_margin_lambda1.0``; none in a plain curve) and the seed."""
 
 
 NBP_AT_LAST = "NBP within one voxel at the last: final / others"
@@ -201,92 +191,6 @@ def seeds_table(folder: Path) -> str:
                     "mean SR": _round(g.sr.mean(), 2), "mean EF": _round(g.ef.mean(), 2),
                     "mean NBP within one voxel": _round(g.nbp.mean(), 2)})
     return markdown_table(pd.DataFrame(out))
-
-
-def fit_table(folder: Path) -> str:
-    """How each run of `folder` fits its demos and succeeds at every check (`benchmarks/learning_curve.py
-    --updates 1000 --every 250 --episodes 10 --execute --breakdown 10 --set ...`): per check, NBP within one voxel on
-    the training / held-out demos, the mean rotation error on the training demos, the depth-0 ROI within one voxel
-    on the training demos (and, where the run scored it, the first view's azimuth within one bin) and SR on the
-    evaluation seeds; last, SR on the training scenes at the end."""
-    rows = []
-    for path in sorted(folder.glob("*.curve.json")):
-        if not (m := CURVE_NAME.match(path.name)):
-            raise ValueError(f"{path}: not a learning curve's name (<task>__<method>__quick-<updates>...)")
-        curve = json.loads(path.read_text())
-
-        def cell(c: dict) -> str:
-            fit = " / ".join(_round(c[f"fit/{part}/nbp/voxel_within_1"], 2) for part in ("train", "heldout"))
-            view = c.get("fit/train/nbv/first/phi_within_1")
-            view = "" if view is None else f", view 1 {_round(view, 2)}"
-            return (f"{fit}, {_round(c['fit/train/nbp/rotation_error_deg'], 0)} deg, "
-                    f"ROI {_round(c['fit/train/nbv/voxel_within_1'], 2)}{view}; SR {_round(c['eval/sr'], 1)}")
-
-        rows.append({"task": m["task"], "method": paper_name.get(m["method"], m["method"]),
-                     "variant": m["sets"].lstrip("-") or "standard's settings", "seed": int(m["seed"] or 0),
-                     **{f"at {c['updates']}": cell(c) for c in curve},
-                     "SR on the training scenes": _round(curve[-1]["train_scenes/sr"], 1)
-                     if "train_scenes/sr" in curve[-1] else ""})
-    return markdown_table(pd.DataFrame(rows).fillna(""))
-
-
-def fit_seeds_table(folder: Path) -> str:
-    """`fit_table`'s runs of `folder` summed up over their training seeds, per task, method and variant: at the last
-    check the mean NBP within one voxel on the training / held-out demos (the lowest seed's in brackets), the mean
-    rotation error (the highest), the gripper (the lowest); the largest fall of the training fit between two checks
-    of a run; SR on the evaluation seeds at the first and the last check and on the training scenes at the end (mean,
-    with the range over the seeds)."""
-    runs = []
-    for path in sorted(folder.glob("*.curve.json")):
-        if not (m := CURVE_NAME.match(path.name)):
-            raise ValueError(f"{path}: not a learning curve's name (<task>__<method>__quick-<updates>...)")
-        curve = json.loads(path.read_text())
-        train = [c["fit/train/nbp/voxel_within_1"] for c in curve]
-        last = curve[-1]
-        runs.append({"task": m["task"], "method": paper_name.get(m["method"], m["method"]),
-                     "variant": m["sets"].lstrip("-") or "standard's settings", "seed": int(m["seed"] or 0),
-                     "train": last["fit/train/nbp/voxel_within_1"], "heldout": last["fit/heldout/nbp/voxel_within_1"],
-                     "rotation": last["fit/train/nbp/rotation_error_deg"], "gripper": last["fit/train/nbp/gripper"],
-                     "fall": max([0.0, *(a - b for a, b in zip(train, train[1:]))]),
-                     "first": curve[0]["eval/sr"], "sr": last["eval/sr"],
-                     "scenes": last.get("train_scenes/sr", float("nan")), "updates": (curve[0]["updates"],
-                                                                                      last["updates"])})
-
-    def spread(x: pd.Series, digits: int = 1) -> str:
-        return "" if x.isna().all() else f"{_round(x.mean(), 2)} ({_round(x.min(), digits)}-{_round(x.max(), digits)})"
-
-    rows = []
-    for (task, method, variant), g in pd.DataFrame(runs).groupby(["task", "method", "variant"], sort=True):
-        first, last = g.updates.iloc[0]
-        fit = " / ".join(f"{_round(x.mean(), 2)} ({_round(x.min(), 2)})" for x in (g.train, g.heldout))
-        rows.append({"task": task, "method": method, "variant": variant,
-                     "seeds": " ".join(str(s) for s in sorted(g.seed)), f"fit at {last}: train / held-out": fit,
-                     "rotation (deg)": f"{_round(g.rotation.mean(), 1)} ({_round(g.rotation.max(), 1)})",
-                     "gripper": f"{_round(g.gripper.mean(), 2)} ({_round(g.gripper.min(), 2)})",
-                     "largest fall": _round(g.fall.max(), 2),
-                     f"SR at {first}": spread(g["first"]), f"SR at {last}": spread(g.sr),
-                     "SR on the training scenes": spread(g.scenes)})
-    return markdown_table(pd.DataFrame(rows))
-
-
-RUN_NAME = re.compile(r"^(?P<task>[a-z_]+)__(?P<method>[a-z_0-9]+)__quick-(?P<updates>\d+)-?(?P<sets>.*?)\.csv$")
-"""A per-run measurement's file name: the run directory's name (`benchmarks/learning_curve.py`) and ``.csv``."""
-
-
-def waypoint_offset_table(folder: Path) -> str:
-    """Per run of `folder` (`benchmarks/waypoint_offset.py`): where the policy sends the waypoint it decides after the
-    demo's previous waypoint moved by nothing or 1 cm along one axis, and after its own (median distance from the
-    demo's target over the scenes, cm, and in brackets the share of scenes more than 5 cm off)."""
-    rows = []
-    for path in sorted(folder.glob("*.csv")):
-        if not (m := RUN_NAME.match(path.name)):
-            raise ValueError(f"{path}: not a run's name (<task>__<method>__quick-<updates>...)")
-        df = pd.read_csv(path)
-        by = df.groupby("start", sort=False).target_cm
-        cells = {start: f"{_round(g.median(), 1)} ({_round((g > 5).mean(), 1)})" for start, g in by}
-        rows.append({"task": m["task"], "method": paper_name.get(m["method"], m["method"]),
-                     "variant": m["sets"] or "standard's settings", "scenes": df.seed.nunique(), **cells})
-    return markdown_table(pd.DataFrame(rows))
 
 
 def seed_grid_table(csv: Path) -> str:
