@@ -661,9 +661,9 @@ def test_readme_tables_are_rebuilt_from_their_files_and_a_stale_cell_is_caught(t
     copy.write_text(text.replace(first, "|".join(cells), 1))
     assert readme.check_readme(copy, ROOT) == ["outcomes"]
     written = readme.write_readme(copy, ROOT)
-    assert written == ["outcomes", "standard_compute", "fit", "fit_weights", "waypoint_offset", "fit_recipe_seeds",
-                       "fit_recipe", "levers", "scale", "phases", "updates",
-                       "seeds", "seed_grid", "measurements"]
+    assert written == ["outcomes", "standard_compute", "standard_before", "fit", "fit_weights", "waypoint_offset",
+                       "fit_recipe_seeds", "fit_recipe", "levers", "scale", "phases", "updates", "seeds", "seed_grid",
+                       "measurements"]
     assert readme.check_readme(copy, ROOT) == [] and copy.read_text() == RESULTS_PAGE.read_text()
     copy.write_text("<!-- table: nope -->\n| a |\n<!-- end table -->\n")
     with pytest.raises(ValueError, match="unknown generated tables"):

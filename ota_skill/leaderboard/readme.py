@@ -292,6 +292,7 @@ README_TABLES: dict[str, tuple[str, Callable[[Path], str]]] = {
     "fit_recipe": ("benchmarks/results/fit_recipe", fit_table),
     "waypoint_offset": ("benchmarks/results/waypoint_offset", waypoint_offset_table),
     "standard_compute": ("leaderboard/results.csv", standard_compute_table),
+    "standard_before": ("benchmarks/results/grid_standard_before_recipe/results.csv", standard_compute_table),
     "snapshot": ("leaderboard/results.csv", snapshot_table),
     "profiles": ("ota_skill/training/profiles.py", profiles_table),
 }

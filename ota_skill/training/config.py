@@ -10,12 +10,16 @@ from ota_skill.agents.methods import MethodConfig, load_method
 from ota_skill.training.profiles import Profile, get_profile
 from ota_skill.versions import task_version, training_version
 
+DEMO_ONLY = ("demo_keyframes",)
+"""Profile overrides that act on a method's demos, so a method without demos (``ours_demos0``) keeps its own value."""
+
 
 def resolve(method: str | MethodConfig, profile: str | Profile) -> MethodConfig:
-    """The method config at a profile's scale."""
+    """The method config at a profile's scale (its `DEMO_ONLY` overrides only where the method has demos)."""
     p = get_profile(profile)
     cfg = load_method(method) if isinstance(method, str) else method
-    cfg = replace(cfg, **{"nbv_lr": cfg.nbv_lr * p.lr_scale, "nbp_lr": cfg.nbp_lr * p.lr_scale, **p.overrides})
+    overrides = {k: v for k, v in p.overrides.items() if cfg.demos or k not in DEMO_ONLY}
+    cfg = replace(cfg, **{"nbv_lr": cfg.nbv_lr * p.lr_scale, "nbp_lr": cfg.nbp_lr * p.lr_scale, **overrides})
     return replace(cfg, demos=min(cfg.demos, p.max_demos)) if p.max_demos is not None else cfg
 
 

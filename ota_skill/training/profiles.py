@@ -3,8 +3,9 @@
 A profile overrides scale fields of a method config (`ota_skill.agents.methods.MethodConfig`) and may scale
 its learning rates. `paper` keeps every released setting (40,000 updates, batch 128, width 64, lr 5e-4,
 1-step TD; for a CUDA GPU); `quick` is the CPU profile of the leaderboard (about 3 minutes per task and
-method and seed on one core); `standard` is quick's settings trained 4x longer (1000 updates, evaluated at 250,
-500 and 1000: how a method grows with compute; about 14 CPU-minutes a run on the longer tasks); `smoke` is seconds
+method and seed on one core); `standard` is quick's settings trained 4x longer with the CPU learning recipe
+(`CPU_RECIPE`; 1000 updates, evaluated at 250, 500 and 1000: how a method grows with compute; at most about 15
+CPU-minutes of training a run, and its fit and training-scene success scored); `smoke` is seconds
 of learning, for tests. `describe` writes what a profile changes
 against the released settings, for the leaderboard's budget lines. This module imports nothing heavy, so
 the leaderboard can read it without the simulator.
@@ -53,10 +54,10 @@ class Profile:
     seconds_per_run: float = 6 * 3600
     """Wall time of one benchmark run on one worker (train + evaluate one task, method and seed; `bench`
     multiplies it by the runs it plans) (s): quick's the mean of its grid (192 runs, 365 min of sittings on 2 Ray
-    workers; press_switch and open_drawer about 140 s, the six longer tasks 240-250 s); standard's the mean of its
-    grid's first sitting (14 runs in 107.4 min on 2 Ray workers, each at 95% of a core: Ours about 960 s, C2F (front)
-    about 800; 15-65 s of setup, 730-790 s for the 1000 updates, the rest three evaluations); paper a guess of 6
-    GPU-hours, never measured."""
+    workers; press_switch and open_drawer about 140 s, the six longer tasks 240-250 s); standard's from the recipe's
+    runs at its settings (benchmarks/results/fit_recipe/: 690-910 s of training CPU, two at a time) plus its three
+    evaluations with their training-scene episodes, until its grid measures it; paper a guess of 6 GPU-hours, never
+    measured."""
 
     def __post_init__(self):
         if self.train_scenes < 0:
@@ -72,13 +73,17 @@ the grid (8 methods x 8 tasks x 3 seeds) run in two sittings of 2.5 h on 2 cores
 
 CPU_RECIPE = dict(ce_lambda=10.0, roi_label_jitter=False, lr_schedule="cosine", lr_warmup=50,
                   proprio_quaternion="largest", demo_keyframes=4, demo_shift=0.05)
-"""The learning recipe measured at standard's settings (docs/results.md, "Fitting the demos"), one for every Q-attention
-method (BC keeps its loss): cross-entropy beside TD, the depth-0 label without the ROI jitter, warm-up and a cosine
-schedule, a quaternion sign steady for a tool pointing down, four of the demonstrator's keyframe decisions beside
-every batch, and each augmented demo chain moved by up to 5 cm per axis (chosen on open_drawer and press_switch; its
-confirmation tasks, which no choice used, are meat_off_grill and basketball_in_hoop). Not in `quick` or `standard`
-until their grids run on it (their budget lines describe the committed rows); ``benchmarks/learning_curve.py
---recipe`` trains with it."""
+"""The learning recipe measured at standard's settings (docs/results.md, "Fitting the demos"), one for every method
+(BC keeps its cross-entropy loss, which makes `ce_lambda` moot there): cross-entropy beside TD, the depth-0 label
+without the ROI jitter, warm-up and a cosine schedule, a quaternion sign steady for a tool pointing down, four of the
+demonstrator's keyframe decisions beside every batch, and each augmented demo chain moved by up to 5 cm per axis
+(chosen on open_drawer and press_switch; its confirmation tasks, which no choice used, are meat_off_grill and
+basketball_in_hoop). In `standard` since its grid reruns on it; not yet in `quick`, whose committed rows were trained
+without it (its budget line describes them) until its grid reruns too; ``benchmarks/learning_curve.py --recipe``
+trains with it."""
+
+STANDARD = {**QUICK, "updates": 1000, **CPU_RECIPE}
+"""standard's overrides: quick's net and batch for 1000 updates, with the CPU recipe (`CPU_RECIPE`)."""
 
 PROFILES: dict[str, Profile] = {
     "smoke": Profile("smoke", dict(width=8, latent=4, dense_feats=32, batch_size=4, updates=6, replay_capacity=256,
@@ -87,8 +92,8 @@ PROFILES: dict[str, Profile] = {
                      max_demos=2, checkpoint_every=2, log_every=1, episodes=2, seeds=1, seconds_per_run=60),
     "quick": Profile("quick", QUICK, lr_scale=4.0, checkpoint_every=50, log_every=10, episodes=10, seeds=3,
                      seconds_per_run=230),
-    "standard": Profile("standard", {**QUICK, "updates": 1000}, lr_scale=4.0, checkpoint_every=250, log_every=20,
-                        episodes=10, seeds=1, eval_at=(250, 500), seconds_per_run=920),
+    "standard": Profile("standard", STANDARD, lr_scale=4.0, checkpoint_every=250, log_every=20, episodes=10, seeds=1,
+                        eval_at=(250, 500), fit_heldout=10, train_scenes=10, seconds_per_run=1150),
     "paper": Profile("paper"),
 }
 """Training profiles by name (the CLI's `--profile`), smallest first."""
