@@ -9,8 +9,8 @@ and ``fit/heldout/...``; with `--execute`, also whether each held-out target wou
 runs N episodes of the benchmark's evaluation protocol (the env seeds of `--seed`): success rate, episode length
 and the execution-failure / timeout shares. With `--breakdown N`, the final checkpoint also runs closed-loop on
 the scenes of training demos 0 .. N-1 and compares every act step, there and in the final evaluation episodes,
-with the demo keyframe it was at (`training.fit.step_table`): written as <run-dir>.steps.csv (one row per step,
-`scenes` train or eval) and printed per waypoint (`training.fit.waypoint_table`).
+with the demo keyframe it was at (`evaluation.waypoints.step_table`): written as <run-dir>.steps.csv (one row per step,
+`scenes` train or eval) and printed per waypoint (`evaluation.waypoints.waypoint_table`).
 Prints one JSON line per checkpoint and writes them to <run-dir>.curve.json; `train_cpu_s` is the process's CPU
 seconds of training up to that checkpoint (setup and the update loop with its online episodes, every thread;
 the checks themselves left out), the axis of a learning-per-CPU-second comparison. This is the
@@ -38,7 +38,8 @@ from ota_skill.agents.methods import MethodConfig
 from ota_skill.agents.stack import load_policy
 from ota_skill.demos.storage import DEFAULT_ROOT
 from ota_skill.evaluation import evaluator, metrics
-from ota_skill.training.fit import HELDOUT, fit_scores, scene_keyframes, step_table, waypoint_table
+from ota_skill.evaluation.waypoints import scene_keyframes, step_table, waypoint_table
+from ota_skill.training.fit import HELDOUT, fit_scores
 from ota_skill.training.profiles import CPU_RECIPE, PROFILES
 from ota_skill.training.trainer import train
 from ota_skill.utils.files import atomic_write_text

@@ -6,6 +6,7 @@ import json
 import math
 from dataclasses import replace
 
+import pandas as pd
 import pytest
 import torch
 
@@ -175,6 +176,25 @@ def test_policy_drives_the_env(ours_run, make_env):
     obs, *_ = env.step({"view": policy.observe(obs)})
     obs, _, terminated, truncated, info = env.step({"pose": policy.act(obs)})
     assert "success" in info and policy.roi.shape == (1, 3)
+
+
+def test_evaluate_plays_a_run_on_its_training_scenes_and_breaks_it_down_per_waypoint(ours_run, tmp_path, capsys):
+    from ota_skill.evaluate import main as evaluate_main
+
+    steps = tmp_path / "steps.csv"
+    assert evaluate_main(["--run", str(ours_run), "--scenes", "train", "--episodes", "1", "--waypoints",
+                          "--steps", str(steps)]) == 0
+    out = capsys.readouterr().out
+    assert "its training scenes (env seeds 0-0), 1 episodes, 6 updates" in out
+    table = pd.read_csv(steps)
+    assert len(table) >= 1 and set(table.seed) == {0} and table.step.tolist() == list(range(len(table)))
+    assert table.waypoint.iloc[0] in out and {"position_cm", "rotation_deg", "gripper_right", "passed"} <= set(table)
+    with pytest.raises(SystemExit):  # the smoke run trained on 2 demos: there is no third training scene
+        evaluate_main(["--run", str(ours_run), "--scenes", "train", "--episodes", "3"])
+    assert "trained on 2 demos" in capsys.readouterr().err
+    with pytest.raises(SystemExit):
+        evaluate_main(["--run", str(ours_run), "--updates", "5"])
+    assert "keeps checkpoints at" in capsys.readouterr().err
 
 
 def test_rotation_error_known_answers():

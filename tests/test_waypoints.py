@@ -1,4 +1,5 @@
-"""The fit measurements' closed-loop half: every act step against the demo keyframe it was at (`training.fit`)."""
+"""What happened at each demo waypoint: every act step of a closed loop against the demo keyframe it was at
+(`evaluation.waypoints`)."""
 
 from __future__ import annotations
 
@@ -6,7 +7,7 @@ import pytest
 import torch
 
 from ota_skill.evaluation.evaluator import run_episodes
-from ota_skill.training.fit import scene_keyframes, step_table, waypoint_table
+from ota_skill.evaluation.waypoints import scene_keyframes, step_table, waypoint_table
 
 TASK = "press_switch"
 SEEDS = [0, 1]
