@@ -48,7 +48,7 @@ def test_the_replayed_demo_is_at_each_keyframe_and_passes_it(env):
     steps = step_table(records, keyframes)
     assert all(r.success for r in records) and len(steps) == sum(len(k) for k in keyframes.values())
     assert steps.passed.all() and steps.gripper_right.all() and not steps.invalid.any()
-    assert steps.position_cm.max() < 1e-3 and steps.rotation_deg.max() < 0.1
+    assert steps.position_cm.max() < 1e-3 and steps.rotation_deg.max() < 0.1 and steps.view_deg.max() < 0.1
     table = waypoint_table(steps, keyframes)
     assert list(table.index) == [k.name for k in keyframes[SEEDS[0]]]
     assert (table.episodes_at == len(SEEDS)).all() and (table.episodes_passed == len(SEEDS)).all()

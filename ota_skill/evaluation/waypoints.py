@@ -3,8 +3,8 @@
 `step_table` compares every act step of closed-loop episodes (on the evaluation seeds, or on the demo seeds
 themselves, the scenes a run learnt from) with the scene's demo keyframe of the waypoint it was at
 (`EpisodeRecord.waypoints`, `scene_keyframes`): the target's distance and angle from the keyframe's pose, the
-gripper state, the executor's status, whether the task's objects moved and whether the waypoint was passed;
-`waypoint_table` sums them up per waypoint (``ota-evaluate --waypoints``).
+gripper state, the view's angle from the keyframe's, the executor's status, whether the task's objects moved and
+whether the waypoint was passed; `waypoint_table` sums them up per waypoint (``ota-evaluate --waypoints``).
 """
 
 from __future__ import annotations
@@ -16,6 +16,7 @@ import torch
 from mani_skill.utils.geometry.rotation_conversions import quaternion_multiply
 
 from ota_skill.evaluation.evaluator import STATUS_NAMES
+from ota_skill.evaluation.metrics import great_circle
 from ota_skill.sim.executor import INVALID, Status, rotation_error
 
 
@@ -41,7 +42,8 @@ def step_table(records: list, keyframes: dict[int, list]) -> pd.DataFrame:
     Columns: seed, step, the waypoint it was at, the target's distance (cm) and angle (deg) from that keyframe's pose,
     whether its gripper state is the keyframe's, the executor's status, whether it was invalid (an execution
     failure) or reached, whether a task object moved, whether the next step is at a later waypoint (or the episode
-    succeeded there), the viewpoint it acted from (empty for fixed cameras), and how the episode ended.
+    succeeded there), the viewpoint it acted from and its angle (deg) from the keyframe's view seen from the
+    sphere's centre (`metrics.great_circle`; empty and NaN for fixed cameras), and how the episode ended.
     """
     rows = []
     for rec in records:
@@ -59,7 +61,8 @@ def step_table(records: list, keyframes: dict[int, list]) -> pd.DataFrame:
                          "status": status, "invalid": status in {STATUS_NAMES[s] for s in INVALID},
                          "reached": status == STATUS_NAMES[Status.REACHED], "interacted": bool(rec.interacted[t]),
                          "passed": bool(passed), "viewpoint": rec.viewpoints[t] if rec.viewpoints else (),
-                         "end": rec.end})
+                         "view_deg": math.degrees(great_circle(rec.viewpoints[t], key.view[0].tolist()))
+                         if rec.viewpoints else math.nan, "end": rec.end})
     return pd.DataFrame(rows)
 
 
@@ -73,8 +76,8 @@ def waypoint_table(steps: pd.DataFrame, keyframes: dict[int, list]) -> pd.DataFr
     per = steps.groupby("waypoint")
     table = pd.DataFrame({"steps": per.size(), "episodes_at": per["seed"].nunique(),
                           "episodes_passed": steps[steps.passed].groupby("waypoint")["seed"].nunique(),
-                          **{c: per[c].mean() for c in ("position_cm", "rotation_deg", "gripper_right", "reached",
-                                                        "invalid", "interacted", "passed")}})
+                          **{c: per[c].mean() for c in ("position_cm", "rotation_deg", "view_deg", "gripper_right",
+                                                        "reached", "invalid", "interacted", "passed")}})
     table = table.reindex(names).fillna({"steps": 0, "episodes_at": 0, "episodes_passed": 0})
     table.index.name = "waypoint"
     return table.astype({"steps": int, "episodes_at": int, "episodes_passed": int})
