@@ -30,6 +30,8 @@ from ota_skill.protocol import MAX_STEPS
 from ota_skill.training.config import resolve
 from ota_skill.training.demo_replay import demo_episodes
 
+PROPRIO_VIEW = slice(10, 12)
+"""The current view's (normalised theta, phi) in the proprio vector (`agents.stack.proprio_of`)."""
 TRAIN, HELDOUT = range(30), range(30, 40)
 """The demo seeds the rows come from: `standard`'s 30 training demos and its 10 held-out ones."""
 
@@ -44,18 +46,22 @@ def keyframe_rows(stack: Stack, task: str, seeds: range) -> dict[str, torch.Tens
     return {k: torch.cat([r[k] for r in out]) for k in out[0]}
 
 
-def proprio(rows: dict, keys, time_input: bool) -> torch.Tensor:
-    """The rows' proprio, with the episode's progress appended (ARM's ``time_in_state``) if `time_input`."""
+def proprio(rows: dict, keys, time_input: bool, view_input: bool = True) -> torch.Tensor:
+    """The rows' proprio, with the episode's progress appended (ARM's ``time_in_state``) if `time_input`, and its
+    current-view entries zeroed without `view_input`."""
     p = rows[keys.proprio].float()
+    if not view_input:
+        p = p.clone()
+        p[:, PROPRIO_VIEW] = 0.0
     if not time_input:
         return p
     return torch.cat([p, ((1 - rows["t"].float() / (MAX_STEPS - 1)) * 2 - 1)[:, None]], 1)
 
 
-def score(net: QAttentionNet, rows: dict, layer, time_input: bool = False) -> str:
+def score(net: QAttentionNet, rows: dict, layer, time_input: bool = False, view_input: bool = True) -> str:
     """The phi bin against the demo's on the first rows and the later ones (`layer`: the NBV's layer config)."""
     with torch.no_grad():
-        _, heads = net(rows[layer.keys.voxels].float(), proprio(rows, layer.keys, time_input))
+        _, heads = net(rows[layer.keys.voxels].float(), proprio(rows, layer.keys, time_input, view_input))
     bins = layer.head_bins[1]
     d = (losses.argmax_heads(heads, layer.head_bins)[:, 1] - rows[layer.keys.head_bins][:, 1]).abs()
     d = torch.minimum(d, bins - d).float()  # azimuth bins wrap around
@@ -72,6 +78,7 @@ def main() -> None:
     p.add_argument("--updates", type=int, default=400)
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--time-input", action="store_true", help="append the episode's progress to the proprio")
+    p.add_argument("--no-view-input", action="store_true", help="zero the current view in the proprio")
     args = p.parse_args()
     torch.set_num_threads(1)
     torch.manual_seed(args.seed)
@@ -92,11 +99,12 @@ def main() -> None:
                         layer.voxel_size, layer.dense_feats, layer.latent)
     optimizer = torch.optim.Adam(net.parameters(), lr=layer.lr)
     rng, n, start = torch.Generator().manual_seed(args.seed), len(train["reward"]), time.time()
-    print(f"{task}, seed {args.seed}, time input {args.time_input}: {n} training rows")
+    print(f"{task}, seed {args.seed}, time input {args.time_input}, view input {not args.no_view_input}: {n} training "
+          "rows")
     for update in range(1, args.updates + 1):
         rows = torch.randint(0, n, (8,), generator=rng)
         batch = {k: v[rows] for k, v in train.items()}
-        q_map, heads = net(batch[keys.voxels].float(), proprio(batch, keys, args.time_input))
+        q_map, heads = net(batch[keys.voxels].float(), proprio(batch, keys, args.time_input, not args.no_view_input))
         loss = losses.cross_entropy(q_map, heads, batch[keys.voxel_index], batch[keys.head_bins], layer.head_bins)
         loss = loss.mean()
         optimizer.zero_grad()
@@ -105,8 +113,8 @@ def main() -> None:
         optimizer.step()
         if update % max(1, args.updates // 4) == 0:
             print(f"{update:5d} updates ({time.time() - start:.0f} s): "
-                  f"train {score(net, train, layer, args.time_input)} | "
-                  f"held out {score(net, heldout, layer, args.time_input)}", flush=True)
+                  f"train {score(net, train, layer, args.time_input, not args.no_view_input)} | "
+                  f"held out {score(net, heldout, layer, args.time_input, not args.no_view_input)}", flush=True)
 
 
 if __name__ == "__main__":
