@@ -1,7 +1,7 @@
 """Does the NBV learn the demos' first view when it learns nothing else? Its viewpoint head on the raw keyframe rows.
 
 Run: python3 benchmarks/nbv_first_view.py --task take_money_out_safe [--updates 400] [--seed 0] [--time-input]
-     python3 benchmarks/nbv_first_view.py --run runs/standard/take_money_out_safe/ours/seed0
+     python3 benchmarks/nbv_first_view.py --run runs/standard/take_money_out_safe/ours/seed0 [--updates 250]
 Builds Ours' NBV rows of the raw demo keyframe transitions (no augmentation: one row per waypoint, the first one
 the move from the reset view) of training demos 0-29 and held-out demos 30-39, at `standard`'s resolved config.
 Then either trains a fresh NBV network on the training rows alone, with the cross-entropy of the recipe's supervised
@@ -75,15 +75,17 @@ def main() -> None:
     p = argparse.ArgumentParser(description=main.__doc__)
     p.add_argument("--task", default="take_money_out_safe")
     p.add_argument("--run", help="score this trained run's NBV instead of training one")
-    p.add_argument("--updates", type=int, default=400)
+    p.add_argument("--updates", type=int, help="updates of the fresh NBV (default 400); with --run, score the "
+                   "checkpoint the run kept there (default its last)")
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--time-input", action="store_true", help="append the episode's progress to the proprio")
     p.add_argument("--no-view-input", action="store_true", help="zero the current view in the proprio")
     args = p.parse_args()
     torch.set_num_threads(1)
+    updates = args.updates or 400
     torch.manual_seed(args.seed)
     if args.run:
-        policy = load_policy(args.run)
+        policy = load_policy(args.run, updates=args.updates)
         stack, task = policy.stack, policy.meta["task"]
     else:
         stack, task = Stack(resolve("ours", "standard")), args.task
@@ -93,7 +95,8 @@ def main() -> None:
     train, heldout = keyframe_rows(stack, task, TRAIN), keyframe_rows(stack, task, HELDOUT)
     if args.run:
         net = stack.nbv.layer.online
-        print(f"{args.run}: train {score(net, train, layer)} | held out {score(net, heldout, layer)}")
+        print(f"{args.run} at {policy.meta['updates']} updates: train {score(net, train, layer)} | "
+              f"held out {score(net, heldout, layer)}")
         return
     net = QAttentionNet(VOXEL_CHANNELS, PROPRIO_DIM + args.time_input, sum(layer.head_bins), layer.width,
                         layer.voxel_size, layer.dense_feats, layer.latent)
@@ -101,7 +104,7 @@ def main() -> None:
     rng, n, start = torch.Generator().manual_seed(args.seed), len(train["reward"]), time.time()
     print(f"{task}, seed {args.seed}, time input {args.time_input}, view input {not args.no_view_input}: {n} training "
           "rows")
-    for update in range(1, args.updates + 1):
+    for update in range(1, updates + 1):
         rows = torch.randint(0, n, (8,), generator=rng)
         batch = {k: v[rows] for k, v in train.items()}
         q_map, heads = net(batch[keys.voxels].float(), proprio(batch, keys, args.time_input, not args.no_view_input))
@@ -111,7 +114,7 @@ def main() -> None:
         loss.backward()
         torch.nn.utils.clip_grad_value_(net.parameters(), layer.grad_clip)
         optimizer.step()
-        if update % max(1, args.updates // 4) == 0:
+        if update % max(1, updates // 4) == 0:
             print(f"{update:5d} updates ({time.time() - start:.0f} s): "
                   f"train {score(net, train, layer, args.time_input, not args.no_view_input)} | "
                   f"held out {score(net, heldout, layer, args.time_input, not args.no_view_input)}", flush=True)

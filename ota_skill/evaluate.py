@@ -67,7 +67,6 @@ def main(argv: list[str] | None = None) -> int:
     from ota_skill.submissions import SubmissionError, build_policy, read_manifest
     from ota_skill.utils.files import atomic_write_text
 
-    env = None
     if args.run is not None:
         if not (args.run / "config.json").is_file():
             p.error(f"{args.run}: no config.json; pass a run directory that ota_skill.train wrote")
@@ -92,12 +91,12 @@ def main(argv: list[str] | None = None) -> int:
         except SubmissionError as e:
             print(f"evaluate: {e}", file=sys.stderr)
             return 2
-        env = tasks.make(task, camera_set=sub.camera_set, render_backend="cpu")
-        if sub.privileged:
-            policy.bind(env)
     breakdown = args.waypoints or args.steps is not None
-    if env is None and (breakdown or args.scenes == "train"):
+    env = None  # else `evaluate` builds the protocol's own
+    if args.submission is not None or breakdown or args.scenes == "train":
         env = tasks.make(task, camera_set=policy.camera_set, render_backend="cpu")
+    if args.submission is not None and sub.privileged:
+        policy.bind(env)
     if args.scenes == "train":
         seeds, where = list(range(args.episodes)), f"its training scenes (env seeds 0-{args.episodes - 1})"
     else:

@@ -54,10 +54,9 @@ class Profile:
     seconds_per_run: float = 6 * 3600
     """Wall time of one benchmark run on one worker (train + evaluate one task, method and seed; `bench`
     multiplies it by the runs it plans) (s): quick's the mean of its grid (192 runs, 365 min of sittings on 2 Ray
-    workers; press_switch and open_drawer about 140 s, the six longer tasks 240-250 s); standard's from the recipe's
-    runs at its settings (benchmarks/results/fit_recipe/: 690-910 s of training CPU, two at a time) plus its three
-    evaluations with their training-scene episodes, until its grid measures it; paper a guess of 6 GPU-hours, never
-    measured."""
+    workers; press_switch and open_drawer about 140 s, the six longer tasks 240-250 s); standard's from its grid on the
+    recipe (40 runs on 2 Ray workers: 665-893 s of training a run alone, BC's last six runs 808 s each with their
+    three evaluations); paper a guess of 6 GPU-hours, never measured."""
 
     def __post_init__(self):
         if self.train_scenes < 0:
@@ -93,7 +92,7 @@ PROFILES: dict[str, Profile] = {
     "quick": Profile("quick", QUICK, lr_scale=4.0, checkpoint_every=50, log_every=10, episodes=10, seeds=3,
                      seconds_per_run=230),
     "standard": Profile("standard", STANDARD, lr_scale=4.0, checkpoint_every=250, log_every=20, episodes=10, seeds=1,
-                        eval_at=(250, 500), fit_heldout=10, train_scenes=10, seconds_per_run=1150),
+                        eval_at=(250, 500), fit_heldout=10, train_scenes=10, seconds_per_run=950),
     "paper": Profile("paper"),
 }
 """Training profiles by name (the CLI's `--profile`), smallest first."""
