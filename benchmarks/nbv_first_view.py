@@ -81,8 +81,10 @@ def main() -> None:
     p.add_argument("--time-input", action="store_true", help="append the episode's progress to the proprio")
     p.add_argument("--no-view-input", action="store_true", help="zero the current view in the proprio")
     args = p.parse_args()
+    if args.updates is not None and args.updates < (0 if args.run else 1):
+        p.error("--updates must be >= 1 for a fresh NBV, >= 0 with --run")
     torch.set_num_threads(1)
-    updates = args.updates or 400
+    updates = 400 if args.updates is None else args.updates
     torch.manual_seed(args.seed)
     if args.run:
         policy = load_policy(args.run, updates=args.updates)
