@@ -2,15 +2,16 @@
 
 Run: python3 benchmarks/learning_curve.py [--task press_switch] [--method ours] [--seed 0] [--updates 1000]
      [--every 250] [--episodes 10] [--execute] [--breakdown 10] [--recipe] [--set FIELD=VALUE ...]
-Trains with the `quick` settings (width 16, batch 8, 4x learning rates, its replay and demo sampling) but `--updates`
-updates (1000: `standard`'s run), and after every `--every` updates scores the greedy layers on the keyframe actions
-of its own training demos (seeds 0-29) and of `--heldout` demos after them (`training.fit.fit_scores`: ``fit/train/...``
-and ``fit/heldout/...``; with `--execute`, also whether each held-out target would execute) and, with `--episodes N`,
-runs N episodes of the benchmark's evaluation protocol (the env seeds of `--seed`): success rate, episode length
-and the execution-failure / timeout shares. With `--breakdown N`, the final checkpoint also runs closed-loop on
-the scenes of training demos 0 .. N-1 and compares every act step, there and in the final evaluation episodes,
-with the demo keyframe it was at (`evaluation.waypoints.step_table`): written as <run-dir>.steps.csv (one row per step,
-`scenes` train or eval) and printed per waypoint (`evaluation.waypoints.waypoint_table`).
+Trains with quick's settings (`profiles.QUICK`: width 16, batch 8, 4x learning rates, its replay and demo sampling;
+without the recipe unless `--recipe`) but `--updates` updates (1000: `standard`'s run), and after every `--every`
+updates scores the greedy layers on the keyframe actions of its own training demos (seeds 0-29) and of `--heldout`
+demos after them (`training.fit.fit_scores`: ``fit/train/...`` and ``fit/heldout/...``; with `--execute`, also
+whether each held-out target would execute) and, with `--episodes N`, runs N episodes of the benchmark's evaluation
+protocol (the env seeds of `--seed`): success rate, episode length and the execution-failure / timeout shares. With
+`--breakdown N`, the final checkpoint also runs closed-loop on the scenes of training demos 0 .. N-1 and compares
+every act step, there and in the final evaluation episodes, with the demo keyframe it was at
+(`evaluation.waypoints.step_table`): written as <run-dir>.steps.csv (one row per step, `scenes` train or eval) and
+printed per waypoint (`evaluation.waypoints.waypoint_table`).
 Prints one JSON line per checkpoint and writes them to <run-dir>.curve.json; `train_cpu_s` is the process's CPU
 seconds of training up to that checkpoint (setup and the update loop with its online episodes, every thread;
 the checks themselves left out), the axis of a learning-per-CPU-second comparison. This is the
@@ -40,7 +41,7 @@ from ota_skill.demos.storage import DEFAULT_ROOT
 from ota_skill.evaluation import evaluator, metrics
 from ota_skill.evaluation.waypoints import scene_keyframes, step_table, waypoint_table
 from ota_skill.training.fit import HELDOUT, fit_scores
-from ota_skill.training.profiles import CPU_RECIPE, PROFILES
+from ota_skill.training.profiles import CPU_RECIPE, PROFILES, QUICK
 from ota_skill.training.trainer import train
 from ota_skill.utils.files import atomic_write_text
 
@@ -98,8 +99,8 @@ def main() -> None:
     seed_tag = [f"seed{args.seed}"] if args.seed else []
     name = "-".join([f"quick-{args.updates}", *(["recipe"] if args.recipe else []),
                      *(f"{k}{v}" for k, v in sets.items()), *seed_tag])
-    profile = replace(quick, name=name, overrides={**quick.overrides, "updates": args.updates, **values},
-                      checkpoint_every=args.every)
+    profile = replace(quick, name=name, overrides={**QUICK, "updates": args.updates, **values},
+                      checkpoint_every=args.every, fit_heldout=0)
     run_dir = Path(args.run_dir) / f"{args.task}__{args.method}__{name}"
     curve, began, scoring_cpu = [], time.time(), 0.0
     cpu0 = time.process_time()

@@ -655,11 +655,11 @@ def test_readme_tables_are_rebuilt_from_their_files_and_a_stale_cell_is_caught(t
     assert all(readme.check_readme(ROOT / name, ROOT) == [] for name in GENERATED_DOCS)
     copy = tmp_path / "results.md"
     text = RESULTS_PAGE.read_text()
-    first = text.split("<!-- table: outcomes", 1)[1].splitlines()[3]  # the outcomes table's first row
+    first = text.split("<!-- table: levers", 1)[1].splitlines()[3]  # the levers table's first row
     cells = first.split("|")
-    cells[2] = " 9.99 "  # its success share, stale
+    cells[4] = " 9.99 "  # its NBV ROI score, stale
     copy.write_text(text.replace(first, "|".join(cells), 1))
-    assert readme.check_readme(copy, ROOT) == ["outcomes"]
+    assert readme.check_readme(copy, ROOT) == ["levers"]
     written = readme.write_readme(copy, ROOT)
     assert written == ["outcomes", "standard_compute", "standard_before", "fit", "fit_weights", "waypoint_offset",
                        "fit_recipe_seeds", "fit_recipe", "levers", "scale", "phases", "updates", "seeds", "seed_grid",

@@ -293,14 +293,14 @@ def test_the_cosine_schedule_sets_each_update_s_learning_rate(tmp_path):
     assert [r[0] for r in rates] == pytest.approx(expected) and [r[1] for r in rates] == pytest.approx(expected)
 
 
-def test_the_cpu_recipe_changes_released_fields_of_every_method_at_standard_and_paper_keeps_them():
+def test_the_cpu_recipe_changes_released_fields_of_every_method_at_quick_and_standard_and_paper_keeps_them():
     released = load_method("ours")
     assert all(getattr(released, k) != v for k, v in CPU_RECIPE.items())  # each entry is a change
     for method in names.METHODS:
         cfg = resolve(method, "standard")  # every method takes it (validated when resolved)
         assert {k: getattr(cfg, k) for k in CPU_RECIPE} == CPU_RECIPE
+        assert {k: getattr(resolve(method, "quick"), k) for k in CPU_RECIPE} == CPU_RECIPE
         assert all(getattr(resolve(method, "paper"), k) == getattr(released, k) for k in CPU_RECIPE)
-        assert all(getattr(resolve(method, "quick"), k) == getattr(released, k) for k in CPU_RECIPE)  # not yet
     # the ablation without demos takes the recipe but its demo rows, which it has none of
     no_demos = resolve("ours_demos0", "standard")
     assert no_demos.demo_keyframes == 0 and no_demos.ce_lambda == CPU_RECIPE["ce_lambda"]

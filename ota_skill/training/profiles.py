@@ -77,9 +77,7 @@ CPU_RECIPE = dict(ce_lambda=10.0, roi_label_jitter=False, lr_schedule="cosine", 
 without the ROI jitter, warm-up and a cosine schedule, a quaternion sign steady for a tool pointing down, four of the
 demonstrator's keyframe decisions beside every batch, and each augmented demo chain moved by up to 5 cm per axis
 (chosen on open_drawer and press_switch; its confirmation tasks, which no choice used, are meat_off_grill and
-basketball_in_hoop). In `standard` since its grid reruns on it; not yet in `quick`, whose committed rows were trained
-without it (its budget line describes them) until its grid reruns too; ``benchmarks/learning_curve.py --recipe``
-trains with it."""
+basketball_in_hoop). In `standard` and `quick` alike; ``benchmarks/learning_curve.py --recipe`` trains with it."""
 
 STANDARD = {**QUICK, "updates": 1000, **CPU_RECIPE}
 """standard's overrides: quick's net and batch for 1000 updates, with the CPU recipe (`CPU_RECIPE`)."""
@@ -89,8 +87,8 @@ PROFILES: dict[str, Profile] = {
                                    replay_ratio=12, warmup=4, augment_every_n=4, occupancy_stride=8,
                                    occupancy_samples=16),
                      max_demos=2, checkpoint_every=2, log_every=1, episodes=2, seeds=1, seconds_per_run=60),
-    "quick": Profile("quick", QUICK, lr_scale=4.0, checkpoint_every=50, log_every=10, episodes=10, seeds=3,
-                     seconds_per_run=230),
+    "quick": Profile("quick", {**QUICK, **CPU_RECIPE}, lr_scale=4.0, checkpoint_every=50, log_every=10, episodes=10,
+                     seeds=3, fit_heldout=10, seconds_per_run=230),
     "standard": Profile("standard", STANDARD, lr_scale=4.0, checkpoint_every=250, log_every=20, episodes=10, seeds=1,
                         eval_at=(250, 500), fit_heldout=10, train_scenes=10, seconds_per_run=950),
     "paper": Profile("paper"),
